@@ -1,0 +1,66 @@
+"""Entry point of the ``swingdrive`` command.
+
+Each group of subcommands lives in its own module with a ``register(subparsers)`` function that
+adds its parsers and sets ``func`` on them. A user mistake (any :class:`SwingdriveError`, a
+missing file) prints one line on stderr and exits non-zero; tracebacks are for bugs only.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from swingdrive import __version__
+from swingdrive.exceptions import SwingdriveError
+
+COMMAND_MODULES = (
+    "swingdrive.cli.design_cmds",
+    "swingdrive.cli.te_cmds",
+    "swingdrive.cli.tolerance_cmds",
+    "swingdrive.cli.rig_cmds",
+    "swingdrive.cli.report_cmds",
+)
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line, exit 2, as for any user mistake
+        self.exit(2, f"swingdrive: error: {message}\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="swingdrive", description="Design and transmission-error analysis of swing-rod movable teeth drives.")
+    parser.add_argument("--version", action="version", version=f"swingdrive {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    for name in COMMAND_MODULES:
+        try:
+            module = importlib.import_module(name)
+        except ModuleNotFoundError as exc:
+            if exc.name == name:
+                continue
+            raise
+        module.register(sub)
+    return parser
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return 2
+    try:
+        return int(args.func(args) or 0)
+    except SwingdriveError as exc:
+        print(f"swingdrive: error: {exc}", file=sys.stderr)
+        return exc.exit_code
+    except (FileNotFoundError, IsADirectoryError, PermissionError) as exc:
+        print(f"swingdrive: error: {exc.filename}: {exc.strerror}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("swingdrive: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,110 @@
+"""Configuration files (TOML): ``[design]``, ``[errors]``, ``[tolerances]``.
+
+One file describes a drive and what is wrong with it. Every key is checked: an unknown or
+misspelt key is an error that names it and lists the valid ones, never silently ignored. An empty
+or absent ``[design]`` is the paper's drive (Wei 2020, sect. 5). The sections ``[errors]`` and
+``[tolerances]`` are parsed by :mod:`swingdrive.te.errors` and
+:mod:`swingdrive.analysis.tolerance`; this module only reads the file and dispatches.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+from swingdrive.design import Design
+from swingdrive.exceptions import ConfigError
+
+SECTIONS = ("design", "errors", "tolerances", "rig")
+
+
+def check_keys(table: dict, allowed, where: str) -> None:
+    """Raise :class:`ConfigError` for any key of ``table`` not in ``allowed``."""
+    for key in table:
+        if key not in allowed:
+            hint = difflib.get_close_matches(key, list(allowed), n=1)
+            did = f" (did you mean {hint[0]!r}?)" if hint else ""
+            raise ConfigError(f"{where}: unknown key {key!r}{did}; valid keys: {', '.join(allowed)}")
+
+
+def require_number(value, where: str, *, unit: str = "", allow_negative: bool = True) -> float:
+    """A finite real number, or :class:`ConfigError` naming ``where``."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ConfigError(f"{where}={value!r}: must be a number{f' [{unit}]' if unit else ''}")
+    value = float(value)
+    if not math.isfinite(value):
+        raise ConfigError(f"{where}={value}: must be finite")
+    if not allow_negative and value < 0:
+        raise ConfigError(f"{where}={value:g}{f' {unit}' if unit else ''}: must not be negative")
+    return value
+
+
+def design_from_table(table: dict | None) -> Design:
+    """Build a validated :class:`Design` from a ``[design]`` table (missing keys take the paper's values)."""
+    table = dict(table or {})
+    check_keys(table, Design.keys(), "[design]")
+    return Design(**table)
+
+
+@dataclass
+class Config:
+    """A parsed configuration: the design plus the raw tables of the other sections."""
+
+    design: Design
+    errors: dict = field(default_factory=dict)
+    tolerances: dict = field(default_factory=dict)
+    rig: dict = field(default_factory=dict)
+    path: Path | None = None
+
+
+def parse_config(data: dict, path: Path | None = None) -> Config:
+    check_keys(data, SECTIONS, f"config {path}" if path else "config")
+    for name in SECTIONS:
+        if name in data and not isinstance(data[name], dict):
+            raise ConfigError(f"[{name}] must be a table, got {type(data[name]).__name__}")
+    return Config(
+        design=design_from_table(data.get("design")),
+        errors=dict(data.get("errors", {})),
+        tolerances=dict(data.get("tolerances", {})),
+        rig=dict(data.get("rig", {})),
+        path=path,
+    )
+
+
+def load_config(path: str | Path | None) -> Config:
+    """Read a TOML config; ``None`` gives the paper's drive with no errors."""
+    if path is None:
+        return parse_config({})
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"config={str(path)!r}: no such file")
+    try:
+        with path.open("rb") as fh:
+            data = tomllib.load(fh)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"config={str(path)!r}: not valid TOML ({exc})") from None
+    return parse_config(data, path)
+
+
+def loads_config(text: str) -> Config:
+    """Parse a TOML string (used by the web app and tests)."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"config: not valid TOML ({exc})") from None
+    return parse_config(data)
+
+
+def as_table(value: Any, where: str) -> dict:
+    if not isinstance(value, dict):
+        raise ConfigError(f"{where}={value!r}: must be a table {{...}}")
+    return value

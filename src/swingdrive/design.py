@@ -1,0 +1,179 @@
+"""A validated drive design: the dimensions of Wei 2020, sect. 2 and 5, and the rules they must meet.
+
+A :class:`Design` is the one place where the dimensions live. Creating one checks every rule
+that a buildable drive must satisfy and raises :class:`~swingdrive.exceptions.DesignError`
+naming the parameter, its value and the rule. Undercut of a profile is not an error here: it is
+reported by :func:`swingdrive.geometry.profile_checks` (a field and a warning), and becomes an
+error only when the user asks for ``--strict``.
+
+Tooth counts (MODEL.md sect. 1): ``Zb = Zk - Zh`` movable teeth with the ring turning the same way
+as the wave generator (default), or ``Zb = Zk + Zh`` with the ring turning the other way
+(``ring_rotation = "opposite"``); the ratio magnitude is ``i = Zk / Zh`` either way.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+from dataclasses import dataclass, fields, asdict
+
+import numpy as np
+
+from swingdrive.exceptions import DesignError
+from swingdrive.motion import MOTION_LAWS
+
+RING_ROTATIONS = ("same", "opposite")
+
+
+def _require_int(name, value, minimum, rule):
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        if isinstance(value, numbers.Real) and float(value).is_integer():
+            return int(value)
+        raise DesignError(f"{name}={value!r}: must be an integer tooth count")
+    if value < minimum:
+        raise DesignError(f"{name}={value}: {rule}")
+    return int(value)
+
+
+def _require_positive(name, value, unit):
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise DesignError(f"{name}={value!r}: must be a number [{unit}]")
+    value = float(value)
+    if not math.isfinite(value) or value <= 0.0:
+        raise DesignError(f"{name}={value:g} {unit}: must be a positive finite number")
+    return value
+
+
+@dataclass(frozen=True)
+class Design:
+    """Dimensions of a swing-rod movable teeth drive (defaults: the paper's example, Wei 2020 sect. 5).
+
+    Parameters
+    ----------
+    ring_teeth : int
+        ``Zk``, teeth of the ring gear (output) [-].
+    waves : int
+        ``Zh``, lobes of the wave generator (input cam); 2 = "double generating wave" [-].
+    distribution_radius : float
+        ``rc``, radius of the circle of swing-rod pivots ``O2_j`` [mm].
+    rod_length : float
+        ``l``, swing-rod length from pivot ``O2`` to roller pin ``O1`` [mm].
+    base_radius : float
+        ``r0``, base-circle radius of the wave generator [mm].
+    roller_radius : float
+        ``r``, radius of the movable tooth (roller) [mm].
+    swing_coefficient : float
+        ``A``, semi-amplitude of the swing [rad] (MODEL.md sect. 3).
+    motion_law : str
+        ``harmonic`` (default), ``cycloidal`` or ``quintic``.
+    ring_rotation : str
+        ``same`` (``Zb = Zk - Zh``, default) or ``opposite`` (``Zb = Zk + Zh``).
+    """
+
+    ring_teeth: int = 12
+    waves: int = 2
+    distribution_radius: float = 48.0
+    rod_length: float = 12.0
+    base_radius: float = 40.0
+    roller_radius: float = 6.0
+    swing_coefficient: float = 0.18
+    motion_law: str = "harmonic"
+    ring_rotation: str = "same"
+
+    def __post_init__(self):
+        set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731 (frozen dataclass)
+        set_("waves", _require_int("waves", self.waves, 1, "a wave generator needs at least 1 lobe"))
+        set_("ring_teeth", _require_int("ring_teeth", self.ring_teeth, 1, "must be at least 1"))
+        if self.ring_teeth <= self.waves:
+            raise DesignError(
+                f"ring_teeth={self.ring_teeth}: must exceed waves={self.waves} "
+                f"(movable_teeth = ring_teeth - waves must be at least 1)"
+            )
+        for name, unit in (
+            ("distribution_radius", "mm"),
+            ("rod_length", "mm"),
+            ("base_radius", "mm"),
+            ("roller_radius", "mm"),
+            ("swing_coefficient", "rad"),
+        ):
+            set_(name, _require_positive(name, getattr(self, name), unit))
+        if self.motion_law not in MOTION_LAWS:
+            raise DesignError(f"motion_law={self.motion_law!r}: unknown, choose one of {', '.join(MOTION_LAWS)}")
+        if self.ring_rotation not in RING_ROTATIONS:
+            raise DesignError(f"ring_rotation={self.ring_rotation!r}: choose one of {', '.join(RING_ROTATIONS)}")
+        rc, l, r0, r = self.distribution_radius, self.rod_length, self.base_radius, self.roller_radius
+        lo, hi = abs(rc - l), rc + l
+        if not lo < r0 + r < hi:
+            raise DesignError(
+                f"roller_radius={r:g} mm: the roller would not fit, r0 + r = {r0 + r:g} mm must lie in "
+                f"(|rc - l|, rc + l) = ({lo:g}, {hi:g}) mm"
+            )
+        beta_max = self.beta0 + 2.0 * self.swing_coefficient
+        if beta_max >= math.pi:
+            raise DesignError(
+                f"swing_coefficient={self.swing_coefficient:g} rad: the swing must stay below pi, "
+                f"beta0 + 2A = {math.degrees(beta_max):.2f} deg >= 180 deg"
+            )
+        # Geometric rules over the whole cycle (collisions, rods clear the WG).
+        from swingdrive.geometry import check_clearances
+
+        check_clearances(self)
+
+    # --- derived quantities -------------------------------------------------------------
+    @property
+    def direction(self) -> int:
+        """``s`` = +1 if the ring turns the same way as the wave generator, -1 if opposite."""
+        return 1 if self.ring_rotation == "same" else -1
+
+    @property
+    def movable_teeth(self) -> int:
+        """``Zb``: number of swing rods and rollers [-]."""
+        return self.ring_teeth - self.direction * self.waves
+
+    @property
+    def ratio(self) -> float:
+        """``i = Zk / Zh``: reduction ratio magnitude, input turns per output turn [-]."""
+        return self.ring_teeth / self.waves
+
+    @property
+    def signed_ratio(self) -> float:
+        """``s * i``: WG angle over ring angle including the sense of rotation [-]."""
+        return self.direction * self.ratio
+
+    @property
+    def beta0(self) -> float:
+        """Base swing angle ``beta0`` [rad]: the roller touches the WG base circle, |OO1| = r0 + r."""
+        rc, l, rb = self.distribution_radius, self.rod_length, self.base_radius + self.roller_radius
+        return math.acos((rc**2 + l**2 - rb**2) / (2.0 * rc * l))
+
+    @property
+    def pivot_angles(self) -> np.ndarray:
+        """``alpha_j = 2 pi j / Zb`` [rad] of the pivots ``O2_j`` in the fixed frame."""
+        return 2.0 * np.pi * np.arange(self.movable_teeth) / self.movable_teeth
+
+    @property
+    def pitch_radius(self) -> float:
+        """Reference radius for ring pitch errors [mm]: |OO1| at mid-swing ``beta0 + A``.
+
+        A cumulative pitch error ``P_k`` [mm] is an arc on this circle (Wei 2020, eq. 14).
+        """
+        rc, l = self.distribution_radius, self.rod_length
+        b = self.beta0 + self.swing_coefficient
+        return math.sqrt(rc**2 + l**2 - 2.0 * rc * l * math.cos(b))
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    @classmethod
+    def keys(cls) -> tuple[str, ...]:
+        return tuple(f.name for f in fields(cls))
+
+
+PAPER_DESIGN = None  # set below: the paper's example, built once and validated
+
+
+def _paper_design() -> Design:
+    return Design()
+
+
+PAPER_DESIGN = _paper_design()

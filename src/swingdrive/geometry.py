@@ -1,0 +1,326 @@
+"""Geometry of the drive: pin positions, conjugate pitch curves, actual profiles, curvature, clearances.
+
+Frames and signs are those of MODEL.md sect. 2: the fixed (separator) frame has its origin on the
+common axis, angles counter-clockwise positive; pivot ``j`` sits at ``alpha_j = 2 pi j / Zb`` and
+the pin of rod ``j`` at ``O1_j = O2_j - l (cos(alpha_j + beta_j), sin(alpha_j + beta_j))``.
+
+Profiles are conjugate by construction (MODEL.md sect. 4): the pitch curve of a member is the
+locus of the roller centre ``O1`` seen from that member's body frame, and the actual profile is
+the envelope of the roller circle, i.e. the offset of the pitch curve by ``r`` (inwards for the
+wave generator, outwards for the ring). Every quantity of tooth ``j`` at phase ``u`` is that of
+tooth 0 at the same phase rotated by ``alpha_j``, so the functions below work on tooth 0 and the
+kinematics rotate.
+
+All functions are vectorised over the phase ``u`` [rad] and return arrays with a trailing axis
+of length 2 for points and vectors [mm].
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from swingdrive.exceptions import DesignError
+from swingdrive.motion import motion_law
+
+CYCLE_SAMPLES = 2048  # phase samples per tooth cycle for curvature and clearance checks:
+# the harmonic law's ring tip curvature settles to 1e-4 relative at this density.
+
+
+def rot(angle):
+    """Rotation matrices ``Rot(angle)`` with shape ``angle.shape + (2, 2)``."""
+    c, s = np.cos(angle), np.sin(angle)
+    return np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], -2)
+
+
+def rotate(vec, angle):
+    """Rotate 2-D vectors ``vec[..., 2]`` counter-clockwise by ``angle`` [rad] (broadcasting)."""
+    vec = np.asarray(vec, dtype=float)
+    c, s = np.cos(angle), np.sin(angle)
+    x, y = vec[..., 0], vec[..., 1]
+    return np.stack([c * x - s * y, s * x + c * y], -1)
+
+
+def perp(vec):
+    """``J vec``: rotate by +90 deg."""
+    return np.stack([-vec[..., 1], vec[..., 0]], -1)
+
+
+def cross(a, b):
+    """2-D cross product ``a x b = a_x b_y - a_y b_x``."""
+    return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+
+
+def dot(a, b):
+    return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1]
+
+
+def unit(vec):
+    return vec / np.linalg.norm(vec, axis=-1, keepdims=True)
+
+
+def swing_angle(design, u):
+    """Swing angle of the rod ``beta(u) = beta0 + A m(u)`` and its phase derivatives.
+
+    Parameters
+    ----------
+    design : Design
+    u : array_like
+        Tooth phase [rad] (MODEL.md sect. 2: ``u_j = Zh (phi - alpha_j)``).
+
+    Returns
+    -------
+    beta [rad], dbeta/du [-], d2beta/du2 [1/rad]
+    """
+    m, dm, d2m = motion_law(u, design.motion_law)
+    a = design.swing_coefficient
+    return design.beta0 + a * m, a * dm, a * d2m
+
+
+def pin_tooth0(design, u):
+    """Pin centre ``O1_0`` of tooth 0 at phase ``u`` in the fixed frame and its phase derivatives.
+
+    ``X(u) = (rc - l cos beta, -l sin beta)``; ``dX/du = beta' J (X - O2)``.
+
+    Returns
+    -------
+    X, dX/du, d2X/du2 : ndarray [..., 2] [mm]
+    """
+    beta, b1, b2 = swing_angle(design, u)
+    rc, l = design.distribution_radius, design.rod_length
+    x = np.stack([rc - l * np.cos(beta), -l * np.sin(beta)], -1)
+    dx_db = np.stack([l * np.sin(beta), -l * np.cos(beta)], -1)
+    d2x_db2 = np.stack([l * np.cos(beta), l * np.sin(beta)], -1)
+    dx = b1[..., None] * dx_db
+    d2x = b2[..., None] * dx_db + (b1**2)[..., None] * d2x_db2
+    return x, dx, d2x
+
+
+def pin_radius(design, beta):
+    """``|O O1| = sqrt(rc^2 + l^2 - 2 rc l cos beta)`` [mm]."""
+    rc, l = design.distribution_radius, design.rod_length
+    return np.sqrt(rc**2 + l**2 - 2.0 * rc * l * np.cos(beta))
+
+
+def member_rate(design, member: str) -> float:
+    """Body rotation per unit phase: ``1/Zh`` for the wave generator, ``s/Zk`` for the ring."""
+    if member == "wg":
+        return 1.0 / design.waves
+    if member == "ring":
+        return design.direction / design.ring_teeth
+    raise ValueError(f"member={member!r}: choose 'wg' or 'ring'")
+
+
+def relative_tangent(design, u, member: str):
+    """Velocity of the pin relative to a member, per unit phase, in the fixed frame (tooth 0).
+
+    ``dX/du - c J X`` with ``c`` = :func:`member_rate`: the tangent of the member's pitch curve
+    rotated into the fixed frame. The contact normal is perpendicular to it.
+    """
+    x, dx, _ = pin_tooth0(design, u)
+    return dx - member_rate(design, member) * perp(x)
+
+
+def outward_normal(tangent, position):
+    """Unit normal to ``tangent``, oriented away from the axis (positive dot with ``position``).
+
+    The pitch curves of a valid design are star-shaped about ``O`` (the pin radius stays inside
+    ``(rc - l, rc + l)``), so "away from the axis" is a well-defined side everywhere.
+    """
+    n = unit(perp(tangent))
+    flip = dot(n, position) < 0.0
+    return np.where(flip[..., None], -n, n)
+
+
+def pitch_curve(design, u, member: str):
+    """Pitch curve of a member in its body frame, with its first two derivatives (Wei 2020 sect. 2; MODEL.md sect. 4).
+
+    ``Q(u) = Rot(-u/Zh) X(u)`` (wave generator, one lobe per 2 pi of ``u``),
+    ``P(u) = Rot(-s u/Zk) X(u)`` (ring, one tooth space per 2 pi of ``u``).
+
+    Returns
+    -------
+    C, dC/du, d2C/du2 : ndarray [..., 2] [mm]
+    """
+    u = np.asarray(u, dtype=float)
+    c = member_rate(design, member)
+    x, dx, d2x = pin_tooth0(design, u)
+    ang = -c * u
+    curve = rotate(x, ang)
+    d1 = rotate(dx - c * perp(x), ang)
+    d2 = rotate(d2x - 2.0 * c * perp(dx) - c**2 * x, ang)
+    return curve, d1, d2
+
+
+def actual_profile(design, u, member: str):
+    """Actual profile: envelope of the roller circle, the pitch curve offset by ``r``.
+
+    Inner offset for the wave generator (``Q - r n``), outer offset for the ring (``P + r n``),
+    with ``n`` the outward normal of the pitch curve. Where the pitch curve bends toward the
+    offset side with a radius of curvature below ``r`` the offset loops (undercut).
+
+    Returns
+    -------
+    points : ndarray [..., 2] [mm], body frame of the member.
+    """
+    curve, d1, _ = pitch_curve(design, u, member)
+    n = outward_normal(d1, curve)
+    sign = -1.0 if member == "wg" else 1.0
+    return curve + sign * design.roller_radius * n
+
+
+def outward_curvature(design, u, member: str):
+    """Signed curvature of a pitch curve [1/mm], positive where it bends away from the axis.
+
+    ``kappa = (C'' . n) / |C'|^2`` with ``n`` the outward normal. The wave generator profile
+    (inner offset) undercuts where ``-kappa > 1/r``; the ring (outer offset) where ``kappa > 1/r``.
+    """
+    curve, d1, d2 = pitch_curve(design, u, member)
+    n = outward_normal(d1, curve)
+    return dot(d2, n) / dot(d1, d1)
+
+
+@dataclass(frozen=True)
+class ProfileChecks:
+    """Undercut report of both profiles (MODEL.md sect. 3-4).
+
+    Attributes
+    ----------
+    ring_min_curvature_radius_mm : float
+        Smallest radius of curvature of the ring pitch curve where it bends away from the axis
+        (toward the ring's offset side) [mm]; ``inf`` if it never does.
+    wg_min_curvature_radius_mm : float
+        Smallest radius of curvature of the WG pitch curve where it bends toward the axis [mm].
+    ring_undercut, wg_undercut : bool
+        The radius above is below the roller radius: the actual profile would loop.
+    ring_undercut_margin_mm, wg_undercut_margin_mm : float
+        Radius minus roller radius [mm]; negative means undercut.
+    """
+
+    ring_min_curvature_radius_mm: float
+    wg_min_curvature_radius_mm: float
+    roller_radius_mm: float
+
+    @property
+    def ring_undercut(self) -> bool:
+        return self.ring_min_curvature_radius_mm < self.roller_radius_mm
+
+    @property
+    def wg_undercut(self) -> bool:
+        return self.wg_min_curvature_radius_mm < self.roller_radius_mm
+
+    @property
+    def undercut(self) -> bool:
+        return self.ring_undercut or self.wg_undercut
+
+    @property
+    def ring_undercut_margin_mm(self) -> float:
+        return self.ring_min_curvature_radius_mm - self.roller_radius_mm
+
+    @property
+    def wg_undercut_margin_mm(self) -> float:
+        return self.wg_min_curvature_radius_mm - self.roller_radius_mm
+
+    def messages(self) -> list[str]:
+        out = []
+        if self.ring_undercut:
+            out.append(
+                f"ring profile undercut: pitch-curve radius of curvature {self.ring_min_curvature_radius_mm:.3f} mm "
+                f"< roller_radius {self.roller_radius_mm:g} mm (reduce swing_coefficient or roller_radius)"
+            )
+        if self.wg_undercut:
+            out.append(
+                f"wave generator profile undercut: pitch-curve radius of curvature {self.wg_min_curvature_radius_mm:.3f} mm "
+                f"< roller_radius {self.roller_radius_mm:g} mm"
+            )
+        return out
+
+
+def _min_radius(kappa):
+    """Smallest radius 1/kappa over the samples where kappa > 0 (inf if none)."""
+    pos = kappa[kappa > 0.0]
+    return float(1.0 / pos.max()) if pos.size else math.inf
+
+
+def profile_checks(design, samples: int = CYCLE_SAMPLES) -> ProfileChecks:
+    """Radii of curvature that decide undercut, sampled over one full tooth cycle."""
+    u = np.linspace(0.0, 2.0 * np.pi, samples, endpoint=False)
+    ring = _min_radius(outward_curvature(design, u, "ring"))
+    wg = _min_radius(-outward_curvature(design, u, "wg"))
+    return ProfileChecks(ring, wg, design.roller_radius)
+
+
+def _segment_distance(p, a, b):
+    """Distance from points ``p`` to segments ``a-b`` (broadcasting over leading axes)."""
+    ab = b - a
+    t = np.clip(dot(p - a, ab) / dot(ab, ab), 0.0, 1.0)
+    return np.linalg.norm(p - (a + t[..., None] * ab), axis=-1)
+
+
+def _segments_intersect(a, b, c, d):
+    """Proper intersection of segments a-b and c-d (broadcasting)."""
+    d1 = cross(b - a, c - a)
+    d2 = cross(b - a, d - a)
+    d3 = cross(d - c, a - c)
+    d4 = cross(d - c, b - c)
+    return (d1 * d2 < 0.0) & (d3 * d4 < 0.0)
+
+
+def check_clearances(design, samples: int = 720) -> None:
+    """Raise :class:`DesignError` if neighbouring rollers or rods collide, or a rod cuts the WG.
+
+    Checked over one full WG revolution divided into ``samples`` steps, for tooth 0 against its
+    neighbour 1 (every pair of neighbours sees the same relative motion, shifted in time):
+
+    - rollers: ``|O1_0 - O1_1| > 2 r``;
+    - rod 0 against roller 1 and rod 1 against roller 0: distance from pin to segment > ``r``;
+    - rods 0 and 1 do not cross;
+    - rod 0 clears the wave generator: every point of the rod outside its roller lies outside the
+      WG actual profile (compared in the WG body frame, in polar form).
+    """
+    zb, zh, r = design.movable_teeth, design.waves, design.roller_radius
+    phi = np.linspace(0.0, 2.0 * np.pi, samples, endpoint=False)
+    alpha = design.pivot_angles[:2] if zb > 1 else design.pivot_angles[:1]
+    rc = design.distribution_radius
+    o2 = np.stack([rc * np.cos(alpha), rc * np.sin(alpha)], -1)  # (k, 2)
+    u = zh * (phi[:, None] - alpha[None, :])  # (n, k)
+    x, _, _ = pin_tooth0(design, u)
+    o1 = rotate(x, alpha[None, :])  # (n, k, 2)
+    if zb > 1:
+        gap = np.linalg.norm(o1[:, 0] - o1[:, 1], axis=-1)
+        if gap.min() <= 2.0 * r:
+            raise DesignError(
+                f"roller_radius={r:g} mm: neighbouring rollers collide, their centres come within "
+                f"{gap.min():.3f} mm < 2 r = {2 * r:g} mm (fewer movable_teeth, a larger distribution_radius "
+                f"or a smaller roller)"
+            )
+        d01 = _segment_distance(o1[:, 1], o2[None, 0], o1[:, 0])
+        d10 = _segment_distance(o1[:, 0], o2[None, 1], o1[:, 1])
+        dmin = min(d01.min(), d10.min())
+        if dmin <= r:
+            raise DesignError(
+                f"roller_radius={r:g} mm: a roller hits the neighbouring swing rod, clearance "
+                f"{dmin - r:.3f} mm <= 0"
+            )
+        if np.any(_segments_intersect(o2[None, 0], o1[:, 0], o2[None, 1], o1[:, 1])):
+            raise DesignError("rod_length: neighbouring swing rods cross during the cycle")
+    # Rod 0 against the wave generator, in the WG body frame.
+    wg_u = np.linspace(0.0, 2.0 * np.pi, CYCLE_SAMPLES, endpoint=False)
+    wg = actual_profile(design, wg_u, "wg")
+    wg_ang = np.mod(np.arctan2(wg[:, 1], wg[:, 0]), 2.0 * np.pi)
+    order = np.argsort(wg_ang)
+    wg_ang, wg_rad = wg_ang[order], np.linalg.norm(wg, axis=-1)[order]
+    l = design.rod_length
+    frac = np.linspace(0.0, max(0.0, 1.0 - r / l), 16)  # points from the pivot to the roller rim
+    pts = o2[None, None, 0] + frac[None, :, None] * (o1[:, None, 0] - o2[None, None, 0])  # (n, f, 2)
+    body = rotate(pts, -phi[:, None])
+    ang = np.mod(np.arctan2(body[..., 1], body[..., 0]), 2.0 * np.pi)
+    rad_wg = np.interp(ang, wg_ang, wg_rad, period=2.0 * np.pi)
+    clearance = np.linalg.norm(body, axis=-1) - rad_wg
+    if clearance.min() <= 0.0:
+        raise DesignError(
+            f"rod_length={l:g} mm: the swing rod cuts into the wave generator "
+            f"(penetration {-clearance.min():.3f} mm); lengthen rod_length or reduce base_radius"
+        )
