@@ -134,6 +134,21 @@ def outward_normal(tangent, position):
     return np.where(flip[..., None], -n, n)
 
 
+def pitch_normal(design, tangent, member: str):
+    """Outward unit normal of a member's pitch curve, from its tangent ``dC/du`` (body or fixed frame).
+
+    As ``u`` grows the pitch curve of a member with body rate ``c`` (:func:`member_rate`) turns
+    about the axis by ``-2 pi c`` per cycle: clockwise for ``c > 0``, counter-clockwise for
+    ``c < 0``. The outward side of a closed curve is to the left of the tangent when it runs
+    clockwise, so ``n = sign(c) J t / |t|``. This holds on the whole curve, including stretches
+    where the polar angle runs backwards (a hooked ring tooth: a large swing on a ring with many
+    teeth), where the test "away from the axis" of :func:`outward_normal` picks the wrong side.
+    The relative tangent never vanishes (it would need the rod to point at the axis,
+    ``beta = 0`` or ``pi``), so ``n`` is defined everywhere.
+    """
+    return np.sign(member_rate(design, member)) * unit(perp(np.asarray(tangent, dtype=float)))
+
+
 def pitch_curve(design, u, member: str):
     """Pitch curve of a member in its body frame, with its first two derivatives (Wei 2020 sect. 2; MODEL.md sect. 4).
 
@@ -158,17 +173,25 @@ def actual_profile(design, u, member: str):
     """Actual profile: envelope of the roller circle, the pitch curve offset by ``r``.
 
     Inner offset for the wave generator (``Q - r n``), outer offset for the ring (``P + r n``),
-    with ``n`` the outward normal of the pitch curve. Where the pitch curve bends toward the
-    offset side with a radius of curvature below ``r`` the offset loops (undercut).
+    with ``n`` the outward normal of the pitch curve (:func:`pitch_normal`). Where the pitch curve
+    bends toward the offset side with a radius of curvature below ``r`` the offset loops
+    (undercut).
+
+    Parameters
+    ----------
+    design : Design
+    u : array_like
+        Tooth phase [rad]; ``u`` in ``[0, 2 pi Zh)`` covers the whole WG, ``[0, 2 pi Zk)`` the
+        whole ring.
+    member : {"wg", "ring"}
 
     Returns
     -------
     points : ndarray [..., 2] [mm], body frame of the member.
     """
     curve, d1, _ = pitch_curve(design, u, member)
-    n = outward_normal(d1, curve)
-    sign = -1.0 if member == "wg" else 1.0
-    return curve + sign * design.roller_radius * n
+    n = pitch_normal(design, d1, member)
+    return curve + offset_sign(member) * design.roller_radius * n
 
 
 def outward_curvature(design, u, member: str):
@@ -178,8 +201,27 @@ def outward_curvature(design, u, member: str):
     (inner offset) undercuts where ``-kappa > 1/r``; the ring (outer offset) where ``kappa > 1/r``.
     """
     curve, d1, d2 = pitch_curve(design, u, member)
-    n = outward_normal(d1, curve)
+    n = pitch_normal(design, d1, member)
     return dot(d2, n) / dot(d1, d1)
+
+
+def offset_sign(member: str) -> float:
+    """``-1`` for the wave generator (inner offset of its pitch curve), ``+1`` for the ring (outer)."""
+    if member not in ("wg", "ring"):
+        raise ValueError(f"member={member!r}: choose 'wg' or 'ring'")
+    return -1.0 if member == "wg" else 1.0
+
+
+def profile_curvature(design, u, member: str):
+    """Signed curvature of the actual profile [1/mm], positive where it bends away from the axis.
+
+    The actual profile is the offset ``C + s r n`` of the pitch curve (``s`` = :func:`offset_sign`)
+    and shares its normal and centre of curvature, so its signed radius is that of the pitch curve
+    minus ``s r``: ``kappa_a = kappa / (1 - s r kappa)``. A negative denominator means the offset
+    has looped back on itself (undercut); the value is then still returned, with a flipped sign.
+    """
+    kappa = outward_curvature(design, u, member)
+    return kappa / (1.0 - offset_sign(member) * design.roller_radius * kappa)
 
 
 @dataclass(frozen=True)
@@ -312,6 +354,12 @@ def check_clearances(design, samples: int = 720) -> None:
     wg_ang = np.mod(np.arctan2(wg[:, 1], wg[:, 0]), 2.0 * np.pi)
     order = np.argsort(wg_ang)
     wg_ang, wg_rad = wg_ang[order], np.linalg.norm(wg, axis=-1)[order]
+    # One lobe covers 2 pi / Zh of body angle; the other lobes are its rotated copies.
+    lobes = np.arange(zh)
+    wg_ang = np.mod(wg_ang[None, :] - 2.0 * np.pi * lobes[:, None] / zh, 2.0 * np.pi).ravel()
+    wg_rad = np.broadcast_to(wg_rad, (zh, wg_rad.size)).ravel()
+    order = np.argsort(wg_ang)
+    wg_ang, wg_rad = wg_ang[order], wg_rad[order]
     l = design.rod_length
     frac = np.linspace(0.0, max(0.0, 1.0 - r / l), 16)  # points from the pivot to the roller rim
     pts = o2[None, None, 0] + frac[None, :, None] * (o1[:, None, 0] - o2[None, None, 0])  # (n, f, 2)

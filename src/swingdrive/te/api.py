@@ -1,0 +1,185 @@
+"""Transmission error of a drive: one entry point over the three models and three combinations.
+
+``transmission_error`` is what the CLI, the studies and the web app call. ``influence_matrix``
+exposes the linearity of the ``paper`` and ``linear`` models: the drive's TE at every angle as a
+matrix times the parameter vector of :meth:`ErrorSet.to_vector`, the basis of the fast Monte
+Carlo (:mod:`swingdrive.analysis.tolerance`) and of identification from rig data.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from swingdrive.exceptions import ConfigError
+from swingdrive.te.combine import COMBINES, combine_teeth, loaded_weights
+from swingdrive.te.errors import ErrorSet, parameter_groups, parameter_names
+from swingdrive.te.first_order import first_order_coefficients
+
+MODELS = ("paper", "linear", "exact")
+DEFAULT_STEP_DEG = 0.5  # WG step [deg]: 4320 points per ring revolution of the paper drive, which
+# resolves the 12 ring-tooth peaks with ~360 points each.
+
+
+def ring_revolution(design, step_deg: float = DEFAULT_STEP_DEG) -> np.ndarray:
+    """WG angles [rad] covering one ring revolution (``i`` WG turns) at ``step_deg`` [deg]."""
+    if not np.isfinite(step_deg) or step_deg <= 0:
+        raise ConfigError(f"step_deg={step_deg}: must be a positive number of degrees")
+    n = int(round(360.0 * design.ratio / step_deg))
+    if n < 2 or n > 20_000_000:
+        raise ConfigError(f"step_deg={step_deg}: gives {n} points per ring revolution; choose 2 to 2e7")
+    return np.radians(np.arange(n) * step_deg)
+
+
+@dataclass
+class TEResult:
+    """TE of a drive over WG angles.
+
+    Attributes
+    ----------
+    wg_angle : ndarray [rad]
+    ring_angle : ndarray [rad]: nominal ring angle ``phi / (s i)``.
+    te : ndarray [rad]: ``s (eta_actual - eta_nominal)``, positive = output leads; 0 where invalid.
+    valid : ndarray of bool: False at dwell points (first-order models), non-converged points (exact)
+        or where no tooth drives.
+    jam : ndarray of bool: ``rigid`` only.
+    per_tooth : ndarray [rad] (n_phi, n_teeth); ``per_tooth_valid`` its mask.
+    """
+
+    model: str
+    combine: str
+    wg_angle: np.ndarray
+    ring_angle: np.ndarray
+    te: np.ndarray
+    valid: np.ndarray
+    jam: np.ndarray
+    per_tooth: np.ndarray
+    per_tooth_valid: np.ndarray
+    teeth: np.ndarray
+    info: dict = field(default_factory=dict)
+
+    @property
+    def te_deg(self):
+        return np.degrees(self.te)
+
+    @property
+    def te_arcsec(self):
+        return np.degrees(self.te) * 3600.0
+
+    def peak_to_peak(self) -> float:
+        """Peak-to-peak TE over the valid points [rad]."""
+        v = self.te[self.valid]
+        return float(v.max() - v.min()) if v.size else float("nan")
+
+    def max_abs(self) -> float:
+        v = self.te[self.valid]
+        return float(np.abs(v).max()) if v.size else float("nan")
+
+    def to_dict(self) -> dict:
+        return {
+            "model": self.model,
+            "combine": self.combine,
+            "points": [
+                {
+                    "wg_angle_deg": float(np.degrees(p)),
+                    "ring_angle_deg": float(np.degrees(q)),
+                    "te_deg": float(np.degrees(t)) if ok else None,
+                    "te_arcsec": float(np.degrees(t) * 3600.0) if ok else None,
+                    "valid": bool(ok),
+                    **({"jam": bool(j)} if self.combine == "rigid" else {}),
+                }
+                for p, q, t, ok, j in zip(self.wg_angle, self.ring_angle, self.te, self.valid, self.jam)
+            ],
+        }
+
+
+def _check_choice(name, value, choices):
+    if value not in choices:
+        raise ConfigError(f"{name}={value!r}: choose one of {', '.join(choices)}")
+
+
+def _teeth_for(design, combine, tooth):
+    if combine == "single":
+        if isinstance(tooth, bool) or not isinstance(tooth, (int, np.integer)) or not 0 <= tooth < design.movable_teeth:
+            raise ConfigError(f"tooth={tooth!r}: must be an integer in [0, {design.movable_teeth - 1}]")
+        return np.array([int(tooth)])
+    return np.arange(design.movable_teeth)
+
+
+def per_tooth_te(design, errors: ErrorSet, wg_angle, teeth, model: str):
+    """Per-tooth TE [rad] ``(n_phi, n_teeth)``, its validity mask and the ideal mesh state."""
+    if model == "exact":
+        from swingdrive.te.exact import exact_per_tooth
+
+        return exact_per_tooth(design, errors, wg_angle, teeth)
+    coeffs = first_order_coefficients(design, wg_angle, teeth, model)
+    return coeffs.evaluate(errors), coeffs.valid, coeffs.state
+
+
+def transmission_error(design, errors: ErrorSet | None = None, wg_angle=None, *, model: str = "linear",
+                       combine: str = "loaded", tooth: int = 0, step_deg: float = DEFAULT_STEP_DEG) -> TEResult:
+    """Transmission error of the drive (MODEL.md sect. 6-7).
+
+    Parameters
+    ----------
+    design : Design
+    errors : ErrorSet, optional
+        Component errors (default none: TE is identically zero).
+    wg_angle : array_like, optional
+        WG angles [rad]; default one ring revolution at ``step_deg``.
+    model : {"paper", "linear", "exact"}
+    combine : {"single", "rigid", "loaded"}
+    tooth : int
+        The tooth followed with ``combine="single"``.
+    step_deg : float
+        WG step [deg] of the default grid.
+    """
+    _check_choice("model", model, MODELS)
+    _check_choice("combine", combine, COMBINES)
+    errors = ErrorSet.zero(design) if errors is None else errors
+    phi = ring_revolution(design, step_deg) if wg_angle is None else np.atleast_1d(np.asarray(wg_angle, dtype=float))
+    if not np.all(np.isfinite(phi)):
+        raise ConfigError("wg_angle: must be finite")
+    teeth = _teeth_for(design, combine, tooth)
+    pt, pv, state = per_tooth_te(design, errors, phi, teeth, model)
+    te, ok, jam = combine_teeth(pt, state, pv, combine)
+    return TEResult(model, combine, phi, phi / design.signed_ratio, te, ok, jam, pt, pv, teeth)
+
+
+@dataclass
+class Influence:
+    """Drive TE as a linear map: ``te = coeffs @ params`` [rad], params in mm (see :attr:`names`)."""
+
+    model: str
+    combine: str
+    wg_angle: np.ndarray
+    coeffs: np.ndarray  # (n_phi, n_params) [rad/mm]
+    valid: np.ndarray
+    names: list
+    groups: list
+    wg_orders: tuple
+
+
+def influence_matrix(design, wg_angle=None, *, model: str = "linear", combine: str = "loaded", tooth: int = 0,
+                     wg_orders=(), step_deg: float = DEFAULT_STEP_DEG) -> Influence:
+    """Influence coefficients of every error parameter on the drive's TE.
+
+    Only the linear combinations exist as a matrix: ``single`` and ``loaded`` (with the ideal
+    drive's weights); ``rigid`` takes a maximum and is evaluated per assembly instead.
+    """
+    _check_choice("model", model, ("paper", "linear"))
+    _check_choice("combine", combine, ("single", "loaded"))
+    phi = ring_revolution(design, step_deg) if wg_angle is None else np.atleast_1d(np.asarray(wg_angle, dtype=float))
+    teeth = _teeth_for(design, combine, tooth)
+    c = first_order_coefficients(design, phi, teeth, model)
+    per = c.matrix(design, tuple(wg_orders))  # (n_phi, n_teeth, n_params)
+    if combine == "single":
+        coeffs, valid = per[:, 0, :], c.valid[:, 0]
+    else:
+        w = loaded_weights(c.state, c.valid)
+        total = w.sum(axis=1)
+        valid = total > 0
+        coeffs = np.einsum("pt,ptk->pk", np.where(valid[:, None], w / np.where(valid, total, 1.0)[:, None], 0.0), per)
+    return Influence(model, combine, phi, coeffs, valid, parameter_names(design, wg_orders),
+                     parameter_groups(design, wg_orders), tuple(wg_orders))

@@ -1,0 +1,62 @@
+"""From one tooth to the drive (MODEL.md sect. 7): ``single``, ``rigid`` and ``loaded``.
+
+- ``single``: one tooth through its whole cycle, lift and return, as the paper draws its curves
+  (Wei 2020, Fig. 6).
+- ``rigid`` (no load): only teeth in their lift interval push the ring, each can push but not pull,
+  so the ring sits where the most advanced of them puts it: ``max_j TE_j`` over driving teeth.
+  Teeth in their return interval are pushed back by the ring against the WG; a ring ahead of what
+  one of them allows would make that roller enter the WG. Such points, where no ring position
+  satisfies every tooth within :data:`JAM_TOL_RAD`, are reported as jams.
+- ``loaded``: all driving teeth stay in contact through equal normal contact stiffness ``k``.
+  A ring rotation ``d`` loads tooth ``j`` by ``k OT_j (d - TE_j)`` along its normal, which gives
+  the ring a torque ``k OT_j^2 (d - TE_j)``; torque balance under a steady load puts the ring at the
+  stiffness-weighted mean ``sum OT_j^2 TE_j / sum OT_j^2`` (the constant elastic wind-up
+  is not a transmission error and is left out).
+
+Teeth at a dwell point (masked by the first-order models, or non-converged in the exact model)
+drive nothing and are left out of every combination.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+COMBINES = ("single", "rigid", "loaded")
+JAM_TOL_RAD = 1e-9  # [rad] ~0.2 milli-arcsec: numerical noise of the exact solver, far below any tolerance
+
+
+def loaded_weights(state, valid):
+    """Torsional stiffness weights ``OT_j^2`` of the driving (lift, valid) teeth; zero elsewhere."""
+    return np.where(valid & state.lift, state.OT**2, 0.0)
+
+
+def combine_teeth(per_tooth, state, valid, combine: str):
+    """Combine per-tooth TE [rad] ``(n_phi, n_teeth)`` into the drive's TE.
+
+    Returns
+    -------
+    te : ndarray (n_phi,) [rad]
+    ok : ndarray of bool (n_phi,): a driving tooth exists (and, for ``single``, the tooth is valid)
+    jam : ndarray of bool (n_phi,): ``rigid`` only, no ring position satisfies every tooth
+    """
+    n_phi = per_tooth.shape[0]
+    jam = np.zeros(n_phi, dtype=bool)
+    if combine == "single":
+        if per_tooth.shape[1] != 1:
+            raise ValueError("combine='single' takes exactly one tooth")
+        return np.where(valid[:, 0], per_tooth[:, 0], 0.0), valid[:, 0].copy(), jam
+    driving = valid & state.lift
+    ok = driving.any(axis=1)
+    if combine == "rigid":
+        lead = np.where(driving, per_tooth, -np.inf).max(axis=1)
+        returning = valid & ~state.lift
+        limit = np.where(returning, per_tooth, np.inf).min(axis=1)
+        jam = ok & (lead > limit + JAM_TOL_RAD)
+        return np.where(ok, lead, 0.0), ok, jam
+    if combine == "loaded":
+        w = loaded_weights(state, valid)
+        total = w.sum(axis=1)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            te = np.where(ok, (w * np.where(valid, per_tooth, 0.0)).sum(axis=1) / total, 0.0)
+        return te, ok, jam
+    raise ValueError(f"combine={combine!r}: choose one of {', '.join(COMBINES)}")
