@@ -1,0 +1,185 @@
+"""Exact TE: solve both contacts of every tooth on the true, perturbed geometry (MODEL.md sect. 6).
+
+For tooth ``j`` at WG angle ``phi`` two contact problems are solved in turn, each by Newton's method
+on two unknowns, vectorised over all angles and teeth at once (no per-point Python loop):
+
+1. **Roller on the wave generator.** In the WG body frame the actual profile is
+   ``S(v) = Q(v) - (r - w_H(psi(v))) n(v) + e_H`` (the nominal envelope, moved along its normal by
+   the profile error and translated by the eccentricity). The pin of the perturbed rod
+   ``O1(beta) = O2_j + dO2_j - (l + dl_j)(cos(alpha_j + beta), sin(alpha_j + beta))`` must sit at
+   distance ``r`` from the profile along its normal: unknowns the profile parameter ``v`` and the
+   swing ``beta``, equations ``(O1 - S(v)) . S'(v) = 0`` and ``|O1 - S(v)|^2 = r^2``.
+2. **Roller on the ring.** In the ring body frame the actual profile of the space in contact is the
+   nominal envelope ``P(v) + (r - e_delta) n(v)``, moved radially inward by ``R_k``, turned by
+   ``-s P_k / rho_p`` and translated by ``e_K``; unknowns ``v`` and the ring angle ``eta``, the same
+   two equations with the pin now known from step 1.
+
+The tooth's TE is ``s (eta - phi / (s i))``. Derivatives of the profiles along ``v`` are central
+finite differences with :data:`FD_STEP`; their truncation error only shifts the foot point along
+the tangent, which changes the distance at second order, so the solution keeps ~1e-12 rad accuracy.
+At the dwell points the ring equation degenerates (its derivative in ``eta`` is the moment arm
+``OT``); the same mask as the first-order models applies, and points that fail to converge are
+reported invalid, never returned as numbers.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from swingdrive.geometry import cross, dot, outward_normal, perp, pin_tooth0, pitch_curve, rotate, swing_angle, unit
+from swingdrive.kinematics import mesh_state
+from swingdrive.te.errors import ErrorSet
+from swingdrive.te.first_order import ring_space, valid_mask
+
+FD_STEP = 1e-5  # [rad of phase] central-difference step: truncation ~h^2 |S'''| ~ 1e-8 mm, round-off ~1e-10 mm
+MAX_ITER = 40
+TOL_V = 1e-8  # [rad] converged profile parameter: its round-off floor with FD_STEP is ~2e-11 and an
+# error in v only slides the foot point along the tangent (second order in the distance)
+TOL_Q = 1e-13  # [rad] converged swing / ring angle: 1e-13 rad = 2e-8 arcsec
+MAX_V_STEP = 0.2  # [rad] damping: no Newton step moves the contact parameter further than this
+
+
+def _nominal_envelope(design, v, member: str, offset):
+    """Pitch curve point moved by ``offset`` (array, [mm]) along its outward normal, and that normal."""
+    curve, d1, _ = pitch_curve(design, v, member)
+    n = outward_normal(d1, curve)
+    return curve, n
+
+
+def _wg_surface(design, errors: ErrorSet, v):
+    """Perturbed WG actual profile in its body frame at parameter ``v`` [rad]."""
+    curve, n = _nominal_envelope(design, v, "wg", None)
+    r = design.roller_radius
+    base = curve - r * n
+    if errors.wg_profile.is_zero:
+        w = 0.0
+    else:
+        psi = np.mod(np.arctan2(base[..., 1], base[..., 0]), 2.0 * np.pi)
+        w = errors.wg_profile(psi)[..., None]
+    return base + w * n + errors.wg_ecc
+
+
+def _ring_surface(design, errors: ErrorSet, v, tooth_rot, radial, pitch_rot):
+    """Perturbed ring actual profile in its body frame at parameter ``v`` for the space in contact."""
+    curve, n = _nominal_envelope(design, v, "ring", None)
+    base = rotate(curve + (design.roller_radius - errors.ring_form) * n, tooth_rot)
+    base = base - radial[..., None] * unit(base)
+    return rotate(base, pitch_rot) + errors.ring_ecc
+
+
+def _with_derivatives(surface, v, h=FD_STEP):
+    sm, s0, sp = surface(v - h), surface(v), surface(v + h)
+    return s0, (sp - sm) / (2.0 * h), (sp - 2.0 * s0 + sm) / (h * h)
+
+
+def _solve_2x2(a11, a12, a21, a22, b1, b2):
+    det = a11 * a22 - a12 * a21
+    with np.errstate(divide="ignore", invalid="ignore"):
+        x1 = (b1 * a22 - a12 * b2) / det
+        x2 = (a11 * b2 - b1 * a21) / det
+    return x1, x2
+
+
+def _newton(surface, point, dpoint, v0, q0):
+    """Solve ``(p(q) - S(v)).S'(v) = 0``, ``|p(q) - S(v)|^2 = r^2`` for ``(v, q)``.
+
+    ``point(q)`` gives the roller centre in the member's body frame for the second unknown ``q``,
+    ``dpoint(q, p)`` its derivative. Returns ``v, q, converged``.
+    """
+    v, q = v0.copy(), q0.copy()
+    done = np.zeros(v.shape, dtype=bool)
+    r2 = surface.r2
+    for _ in range(MAX_ITER):
+        s, s1, s2 = _with_derivatives(surface, v)
+        p = point(q)
+        dp = dpoint(q, p)
+        d = p - s
+        g1 = dot(d, s1)
+        g2 = dot(d, d) - r2
+        j11 = -dot(s1, s1) + dot(d, s2)
+        j12 = dot(dp, s1)
+        j21 = -2.0 * dot(d, s1)
+        j22 = 2.0 * dot(d, dp)
+        dv, dq = _solve_2x2(j11, j12, j21, j22, -g1, -g2)
+        bad = ~np.isfinite(dv) | ~np.isfinite(dq)
+        dv = np.where(bad, 0.0, np.clip(dv, -MAX_V_STEP, MAX_V_STEP))
+        dq = np.where(bad, 0.0, dq)
+        v = np.where(done, v, v + dv)
+        q = np.where(done, q, q + dq)
+        done = done | ((np.abs(dv) < TOL_V) & (np.abs(dq) < TOL_Q) & ~bad)
+        if done.all():
+            break
+    return v, q, done
+
+
+class _Surface:
+    def __init__(self, fn, r):
+        self.fn, self.r2 = fn, r * r
+
+    def __call__(self, v):
+        return self.fn(v)
+
+
+def exact_per_tooth(design, errors: ErrorSet, wg_angle, teeth):
+    """Per-tooth TE [rad] by the exact contact solution.
+
+    Parameters
+    ----------
+    design : Design
+    errors : ErrorSet
+    wg_angle : array_like [rad]
+    teeth : array_like of int
+
+    Returns
+    -------
+    te : ndarray (n_phi, n_teeth) [rad]; 0 where not valid
+    valid : ndarray of bool: outside the dwell mask and converged
+    state : MeshState of the ideal drive
+    """
+    state = mesh_state(design, wg_angle, teeth)
+    teeth = state.teeth
+    s = design.direction
+    r, l = design.roller_radius, design.rod_length
+    rc = design.distribution_radius
+    valid = valid_mask(design, state)
+    ip, it = np.nonzero(valid)  # solve only outside the dwell mask: flat arrays over those points
+    phi = state.wg_angle[ip]
+    u = state.phase[ip, it]
+    tooth = teeth[it]
+    alpha = design.pivot_angles[tooth]
+    # --- 1. roller on the wave generator: unknowns v (profile parameter), beta ------------------
+    o2 = rc * np.stack([np.cos(alpha), np.sin(alpha)], -1) + errors.rod_ecc[tooth]
+    length = l + errors.rod_length[tooth]
+
+    def pin(beta):
+        ang = alpha + beta
+        return o2 - length[..., None] * np.stack([np.cos(ang), np.sin(ang)], -1)
+
+    wg_surface = _Surface(lambda v: _wg_surface(design, errors, v), r)
+    v_wg, beta, ok_wg = _newton(
+        wg_surface,
+        lambda b: rotate(pin(b), -phi),
+        lambda b, p: rotate(perp(pin(b) - o2), -phi),
+        u.copy(),
+        state.beta[ip, it].copy(),
+    )
+    o1 = pin(beta)
+    # --- 2. roller on the ring: unknowns v, eta ----------------------------------------------
+    space = ring_space(design, state.phase, teeth)[ip, it]
+    tooth_rot = 2.0 * np.pi * tooth / design.ring_teeth
+    radial = errors.ring_radial[space]
+    pitch_rot = -s * errors.ring_pitch[space] / design.pitch_radius
+    ring_surf = _Surface(lambda v: _ring_surface(design, errors, v, tooth_rot, radial, pitch_rot), r)
+    eta0 = phi / design.signed_ratio
+    v_k, eta, ok_k = _newton(
+        ring_surf,
+        lambda e: rotate(o1, -e),
+        lambda e, p: -perp(p),
+        u.copy(),
+        eta0.copy(),
+    )
+    ok = ok_wg & ok_k
+    te = np.zeros(state.phase.shape)
+    te[ip, it] = np.where(ok, s * (eta - eta0), 0.0)
+    valid[ip, it] = ok
+    return te, valid, state
