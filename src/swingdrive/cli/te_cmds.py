@@ -1,0 +1,190 @@
+"""CLI: ``te`` (transmission error of a config), ``paper`` (the paper's study), ``verify`` (model check)."""
+
+from __future__ import annotations
+
+import csv
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from swingdrive.cli.common import add_config_argument, parse_angle_list, print_json, print_table, to_jsonable
+from swingdrive.config import load_config
+from swingdrive.exceptions import ConfigError
+
+
+def _errors_of(cfg):
+    from swingdrive.te import errors_from_table
+
+    base = cfg.path.parent if cfg.path else None
+    return errors_from_table(cfg.errors, cfg.design, base_dir=base)
+
+
+def _out_path(text: str, name: str) -> Path:
+    path = Path(text)
+    if path.exists() and path.is_dir():
+        raise ConfigError(f"{name}={text!r}: is a directory, expected a file path")
+    if not path.parent.exists():
+        raise ConfigError(f"{name}={text!r}: the folder {str(path.parent)!r} does not exist")
+    return path
+
+
+def cmd_te(args) -> int:
+    from swingdrive.te import transmission_error
+
+    cfg = load_config(args.config)
+    errors = _errors_of(cfg)
+    phi = np.radians(parse_angle_list(args.wg_angle)) if args.wg_angle else None
+    csv_path = _out_path(args.csv, "--csv") if args.csv else None
+    plot_path = _out_path(args.plot, "--plot") if args.plot else None
+    res = transmission_error(cfg.design, errors, phi, model=args.model, combine=args.combine, tooth=args.tooth,
+                             step_deg=args.step_deg)
+    if csv_path:
+        with csv_path.open("w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(["wg_angle_deg", "ring_angle_deg", "te_deg", "te_arcsec", "valid"] + (["jam"] if args.combine == "rigid" else []))
+            for p in res.to_dict()["points"]:
+                w.writerow([f"{p['wg_angle_deg']:.6f}", f"{p['ring_angle_deg']:.6f}",
+                            "" if p["te_deg"] is None else f"{p['te_deg']:.9e}",
+                            "" if p["te_arcsec"] is None else f"{p['te_arcsec']:.6e}", int(p["valid"])]
+                           + ([int(p["jam"])] if args.combine == "rigid" else []))
+    if plot_path:
+        import matplotlib.pyplot as plt
+        from swingdrive.plot.te_plots import plot_te
+
+        fig, ax = plt.subplots(figsize=(9, 3.8))
+        plot_te(res, ax, unit="arcsec")
+        ax.set_title(f"TE, model {res.model}, combine {res.combine}" + (f", tooth {args.tooth}" if args.combine == "single" else ""))
+        fig.tight_layout()
+        fig.savefig(plot_path, dpi=120)
+        plt.close(fig)
+    if args.json:
+        print_json(res.to_dict())
+        return 0
+    v = res.te[res.valid]
+    rows = [
+        ["points", f"{res.te.size}", ""],
+        ["valid points", f"{int(res.valid.sum())}", "outside dwell masks, converged"],
+        ["peak-to-peak", f"{math.degrees(res.peak_to_peak()) * 3600:.3f}", "arcsec"],
+        ["max |TE|", f"{math.degrees(res.max_abs()) * 3600:.3f}", "arcsec"],
+        ["RMS", f"{math.degrees(float(np.sqrt(np.mean(v**2)))) * 3600 if v.size else float('nan'):.3f}", "arcsec"],
+    ]
+    if args.combine == "rigid":
+        rows.append(["jammed points", f"{int(res.jam.sum())}", "no ring position satisfies every tooth"])
+    print(f"transmission error: model {res.model}, combine {res.combine}")
+    print_table(rows, ["quantity", "value", "unit / note"])
+    for f, what in ((csv_path, "curve"), (plot_path, "plot")):
+        if f:
+            print(f"{what} written to {f}")
+    return 0
+
+
+def cmd_paper(args) -> int:
+    from swingdrive.te.study import PAPER_CLAIMS, paper_study
+    from swingdrive.plot.te_plots import plot_paper_study
+
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"--out={args.out!r}: exists and is not a folder")
+    out.mkdir(parents=True, exist_ok=True)
+    models = tuple(args.models.split(","))
+    for m in models:
+        if m not in ("paper", "linear", "exact"):
+            raise ConfigError(f"--models={args.models!r}: {m!r} is not one of paper, linear, exact")
+    print("computing the paper's study (Wei 2020, sect. 5) ...", file=sys.stderr)
+    study = paper_study(models=models, combine=args.combine, step_deg=args.step_deg)
+    files = plot_paper_study(study, str(out) + "/")
+    for (g, m), res in study.curves.items():
+        with (out / f"curve_{g}_{m}.csv").open("w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(["ring_angle_deg", "te_deg", "valid"])
+            for q, t, ok in zip(np.degrees(res.ring_angle), res.te_deg, res.valid):
+                w.writerow([f"{q:.6f}", f"{t:.9e}" if ok else "", int(ok)])
+    summary = study.to_dict()
+    import json
+
+    (out / "summary.json").write_text(json.dumps(to_jsonable(summary), indent=1))
+    if args.json:
+        print_json(summary)
+        return 0
+    print(f"Wei 2020 sect. 5 recomputed (errors 0.006 mm, phases 60 deg, one tooth, combine {args.combine}); max |TE| [deg]:")
+    rows = [[r["error"]] + [f"{r[f'{m}_max_abs_deg']:.4f}" for m in models] + [f"{r[f'{m}_peak_to_peak_deg']:.4f}" for m in models]
+            for r in study.rows]
+    print_table(rows, ["error"] + [f"max {m}" for m in models] + [f"p2p {m}" for m in models])
+    print(f"\npaper: rod length max {PAPER_CLAIMS['max_rod_length_deg']} deg (largest), WG eccentric max "
+          f"{PAPER_CLAIMS['max_wg_eccentricity_deg']} deg (largest eccentric), ring eccentric least")
+    for m in models:
+        print(f"ranking by max |TE|, {m}: {' > '.join(study.ranking[m]['by_max_abs'])}")
+    print()
+    fact_rows = []
+    for key, label, claim in (
+        ("period_ratio_wg_vs_ring_eccentric", "period ratio WG / ring eccentric curves", PAPER_CLAIMS["period_ratio_wg_vs_ring_eccentric"]),
+        ("ring_profile_repeats_per_ring_rev", "ring profile curve repeats per ring rev", PAPER_CLAIMS["ring_profile_peaks_per_ring_rev"]),
+        ("combined_repeats_per_ring_rev", "combined curve repeats per ring rev", PAPER_CLAIMS["combined_repeats_per_ring_rev"]),
+        ("combined_half_wg_rev_correlation", "combined: correlation of the two WG half-revolutions", "identical (2 per WG rev)"),
+    ):
+        vals = [study.facts[m][key] for m in models]
+        fact_rows.append([label] + [f"{v:.3f}" if isinstance(v, float) else str(v) for v in vals] + [str(claim)])
+    print_table(fact_rows, ["periodicity fact"] + list(models) + ["paper"])
+    print(f"\n{len(files)} figures, {len(study.curves)} curves and summary.json written to {out}/")
+    return 0
+
+
+def cmd_verify(args) -> int:
+    from swingdrive.te.study import verify
+
+    cfg = load_config(args.config)
+    errors = _errors_of(cfg) if cfg.errors else None
+    print("verifying the models against the exact contact solution ...", file=sys.stderr)
+    ver = verify(cfg.design, errors, step_deg=args.step_deg, combine=args.combine)
+    if args.plot:
+        from swingdrive.plot.te_plots import plot_verification
+
+        plot_verification(ver, _out_path(args.plot, "--plot"))
+    if args.json:
+        print_json(ver.to_dict())
+        return 0
+    sizes = ver.sizes_mm
+    print(f"linear vs exact, combine {args.combine}: max |difference| [arcsec] by error size [mm]")
+    rows = [[g] + [f"{math.degrees(x) * 3600:.2e}" for x in d] + [f"{ver.slopes[g]:.2f}" if ver.slopes[g] else "-"]
+            for g, d in ver.linear_vs_exact.items()]
+    print_table(rows, ["error"] + [f"{s:.0e}" for s in sizes] + ["slope"])
+    print("\npaper (eqs 1-27 as printed) vs exact at 0.006 mm:")
+    rows = [[g, f"{v['exact_peak_to_peak_deg'] * 3600:.2f}", f"{(v['paper_peak_to_peak_deg'] or 0) * 3600:.2f}",
+             f"{(v['max_abs_difference_deg'] or 0) * 3600:.2f}",
+             f"{v['correlation']:.3f}" if v["correlation"] is not None else "-",
+             f"{v['sign_agreement']:.2f}" if v["sign_agreement"] is not None else "-"]
+            for g, v in ver.paper_vs_exact.items()]
+    print_table(rows, ["error", "exact p2p [\"]", "paper p2p [\"]", "max |diff| [\"]", "correlation", "same sign"])
+    return 0
+
+
+def register(sub) -> None:
+    p = sub.add_parser("te", help="transmission error of a config over WG angles")
+    add_config_argument(p)
+    p.add_argument("--model", choices=("paper", "linear", "exact"), default="linear")
+    p.add_argument("--combine", choices=("single", "rigid", "loaded"), default="loaded")
+    p.add_argument("--tooth", type=int, default=0, help="tooth followed with --combine single")
+    p.add_argument("--wg-angle", default=None, help="comma-separated WG angles [deg]; default one ring revolution")
+    p.add_argument("--step-deg", type=float, default=0.5, help="WG step [deg] of the default grid")
+    p.add_argument("--json", action="store_true", help="machine-readable output on stdout")
+    p.add_argument("--csv", default=None, help="write the curve to this CSV file")
+    p.add_argument("--plot", default=None, help="write a plot (PNG/SVG/PDF by extension)")
+    p.set_defaults(func=cmd_te)
+
+    p = sub.add_parser("paper", help="the paper's study (Wei 2020, sect. 5): Fig. 6a-g, curves, summary")
+    p.add_argument("--out", default="paper_study", help="output folder (created)")
+    p.add_argument("--models", default="paper,linear,exact", help="comma-separated models")
+    p.add_argument("--combine", choices=("single", "rigid", "loaded"), default="single")
+    p.add_argument("--step-deg", type=float, default=0.25)
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_paper)
+
+    p = sub.add_parser("verify", help="model check: linear vs exact convergence, paper vs exact")
+    add_config_argument(p)
+    p.add_argument("--combine", choices=("single", "loaded"), default="loaded")
+    p.add_argument("--step-deg", type=float, default=1.0)
+    p.add_argument("--plot", default=None, help="log-log convergence plot file")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_verify)
