@@ -26,7 +26,7 @@ identification from rig data. Eccentricities become their x/y components there.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np

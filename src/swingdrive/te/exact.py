@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from swingdrive.geometry import cross, dot, outward_normal, perp, pin_tooth0, pitch_curve, rotate, swing_angle, unit
+from swingdrive.geometry import dot, outward_normal, perp, pitch_curve, rotate, unit
 from swingdrive.kinematics import mesh_state
 from swingdrive.te.errors import ErrorSet
 from swingdrive.te.first_order import ring_space, valid_mask
@@ -39,8 +39,8 @@ TOL_Q = 1e-13  # [rad] converged swing / ring angle: 1e-13 rad = 2e-8 arcsec
 MAX_V_STEP = 0.2  # [rad] damping: no Newton step moves the contact parameter further than this
 
 
-def _nominal_envelope(design, v, member: str, offset):
-    """Pitch curve point moved by ``offset`` (array, [mm]) along its outward normal, and that normal."""
+def _nominal_envelope(design, v, member: str):
+    """Pitch curve point and its outward normal at parameter ``v``."""
     curve, d1, _ = pitch_curve(design, v, member)
     n = outward_normal(d1, curve)
     return curve, n
@@ -48,7 +48,7 @@ def _nominal_envelope(design, v, member: str, offset):
 
 def _wg_surface(design, errors: ErrorSet, v):
     """Perturbed WG actual profile in its body frame at parameter ``v`` [rad]."""
-    curve, n = _nominal_envelope(design, v, "wg", None)
+    curve, n = _nominal_envelope(design, v, "wg")
     r = design.roller_radius
     base = curve - r * n
     if errors.wg_profile.is_zero:
@@ -61,7 +61,7 @@ def _wg_surface(design, errors: ErrorSet, v):
 
 def _ring_surface(design, errors: ErrorSet, v, tooth_rot, radial, pitch_rot):
     """Perturbed ring actual profile in its body frame at parameter ``v`` for the space in contact."""
-    curve, n = _nominal_envelope(design, v, "ring", None)
+    curve, n = _nominal_envelope(design, v, "ring")
     base = rotate(curve + (design.roller_radius - errors.ring_form) * n, tooth_rot)
     base = base - radial[..., None] * unit(base)
     return rotate(base, pitch_rot) + errors.ring_ecc
@@ -120,6 +120,10 @@ class _Surface:
         return self.fn(v)
 
 
+CHUNK_POINTS = 8192  # tooth-points solved together: keeps the ~40 work arrays in cache (measured ~2x
+# faster than one pass over 216k points on a 2-core machine)
+
+
 def exact_per_tooth(design, errors: ErrorSet, wg_angle, teeth):
     """Per-tooth TE [rad] by the exact contact solution.
 
@@ -138,14 +142,25 @@ def exact_per_tooth(design, errors: ErrorSet, wg_angle, teeth):
     """
     state = mesh_state(design, wg_angle, teeth)
     teeth = state.teeth
+    valid = valid_mask(design, state)
+    ip, it = np.nonzero(valid)  # solve only outside the dwell mask: flat arrays over those points
+    te = np.zeros(state.phase.shape)
+    space_all = ring_space(design, state.phase, teeth)
+    for start in range(0, ip.size, CHUNK_POINTS):
+        cp, ct = ip[start : start + CHUNK_POINTS], it[start : start + CHUNK_POINTS]
+        tooth = teeth[ct]
+        eta, ok = _solve_points(design, errors, state.wg_angle[cp], state.phase[cp, ct], state.beta[cp, ct], tooth,
+                                space_all[cp, ct])
+        te[cp, ct] = np.where(ok, design.direction * (eta - state.wg_angle[cp] / design.signed_ratio), 0.0)
+        valid[cp, ct] = ok
+    return te, valid, state
+
+
+def _solve_points(design, errors, phi, u, beta_nominal, tooth, space):
+    """Both contacts for flat arrays of points; returns the ring angle [rad] and convergence."""
     s = design.direction
     r, l = design.roller_radius, design.rod_length
     rc = design.distribution_radius
-    valid = valid_mask(design, state)
-    ip, it = np.nonzero(valid)  # solve only outside the dwell mask: flat arrays over those points
-    phi = state.wg_angle[ip]
-    u = state.phase[ip, it]
-    tooth = teeth[it]
     alpha = design.pivot_angles[tooth]
     # --- 1. roller on the wave generator: unknowns v (profile parameter), beta ------------------
     o2 = rc * np.stack([np.cos(alpha), np.sin(alpha)], -1) + errors.rod_ecc[tooth]
@@ -156,30 +171,24 @@ def exact_per_tooth(design, errors: ErrorSet, wg_angle, teeth):
         return o2 - length[..., None] * np.stack([np.cos(ang), np.sin(ang)], -1)
 
     wg_surface = _Surface(lambda v: _wg_surface(design, errors, v), r)
-    v_wg, beta, ok_wg = _newton(
+    _, beta, ok_wg = _newton(
         wg_surface,
         lambda b: rotate(pin(b), -phi),
         lambda b, p: rotate(perp(pin(b) - o2), -phi),
         u.copy(),
-        state.beta[ip, it].copy(),
+        beta_nominal.copy(),
     )
     o1 = pin(beta)
     # --- 2. roller on the ring: unknowns v, eta ----------------------------------------------
-    space = ring_space(design, state.phase, teeth)[ip, it]
     tooth_rot = 2.0 * np.pi * tooth / design.ring_teeth
     radial = errors.ring_radial[space]
     pitch_rot = -s * errors.ring_pitch[space] / design.pitch_radius
     ring_surf = _Surface(lambda v: _ring_surface(design, errors, v, tooth_rot, radial, pitch_rot), r)
-    eta0 = phi / design.signed_ratio
-    v_k, eta, ok_k = _newton(
+    _, eta, ok_k = _newton(
         ring_surf,
         lambda e: rotate(o1, -e),
         lambda e, p: -perp(p),
         u.copy(),
-        eta0.copy(),
+        phi / design.signed_ratio,
     )
-    ok = ok_wg & ok_k
-    te = np.zeros(state.phase.shape)
-    te[ip, it] = np.where(ok, s * (eta - eta0), 0.0)
-    valid[ip, it] = ok
-    return te, valid, state
+    return eta, ok_wg & ok_k

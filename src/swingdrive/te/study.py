@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from swingdrive.te.api import TEResult, ring_revolution, transmission_error
+from swingdrive.te.api import ring_revolution, transmission_error
 from swingdrive.te.errors import ERROR_GROUPS, ErrorSet, paper_errors
 
 GROUP_LABELS = {
