@@ -108,10 +108,13 @@ def cmd_paper(args) -> int:
     if args.json:
         print_json(summary)
         return 0
-    print(f"Wei 2020 sect. 5 recomputed (errors 0.006 mm, phases 60 deg, one tooth, combine {args.combine}); max |TE| [deg]:")
-    rows = [[r["error"]] + [f"{r[f'{m}_max_abs_deg']:.4f}" for m in models] + [f"{r[f'{m}_peak_to_peak_deg']:.4f}" for m in models]
-            for r in study.rows]
-    print_table(rows, ["error"] + [f"max {m}" for m in models] + [f"p2p {m}" for m in models])
+    print(f"Wei 2020 sect. 5 recomputed (errors 0.006 mm, phases 60 deg, one tooth, combine {args.combine}); TE [deg]:")
+    def cell(v):
+        return "-" if v is None else f"{v:.4f}"
+
+    rows = [[r["error"]] + [cell(r[f"{m}_max_abs_deg"]) for m in models] + [cell(r[f"{m}_peak_to_peak_deg"]) for m in models]
+            + [cell(r[f"{m}_mid_lift_deg"]) for m in models] for r in study.rows]
+    print_table(rows, ["error"] + [f"max {m}" for m in models] + [f"p2p {m}" for m in models] + [f"mid-lift {m}" for m in models])
     print(f"\npaper: rod length max {PAPER_CLAIMS['max_rod_length_deg']} deg (largest), WG eccentric max "
           f"{PAPER_CLAIMS['max_wg_eccentricity_deg']} deg (largest eccentric), ring eccentric least")
     for m in models:

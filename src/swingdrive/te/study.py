@@ -102,12 +102,16 @@ def paper_study(design=None, *, models=("paper", "linear", "exact"), combine: st
         for m in models:
             curves[(g, m)] = transmission_error(design, err, phi, model=m, combine=combine, tooth=tooth)
     study = PaperStudy(curves, tuple(models), combine)
+    # first sample at mid-lift of the tooth followed (u = pi/2): away from the dwell masks, where a
+    # first-order TE does not depend on how close to the dwell one looks
+    mid = int(np.argmin(np.abs(np.mod(design.waves * (phi - design.pivot_angles[tooth]), 2 * np.pi) - np.pi / 2)))
     for g in groups:
         row = {"error": g, "label": GROUP_LABELS[g]}
         for m in models:
             res = curves[(g, m)]
             row[f"{m}_max_abs_deg"] = res.max_abs() * 180 / math.pi
             row[f"{m}_peak_to_peak_deg"] = res.peak_to_peak() * 180 / math.pi
+            row[f"{m}_mid_lift_deg"] = float(np.degrees(res.te[mid])) if res.valid[mid] else None
         study.rows.append(row)
     for m in models:
         by = {g: curves[(g, m)].max_abs() for g in ERROR_GROUPS}
