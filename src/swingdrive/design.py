@@ -26,13 +26,16 @@ RING_ROTATIONS = ("same", "opposite")
 
 
 def _require_int(name, value, minimum, rule):
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-        if isinstance(value, numbers.Real) and float(value).is_integer():
-            return int(value)
+    """An integer tooth count ``>= minimum`` (an integral float such as ``12.0`` is accepted)."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise DesignError(f"{name}={value!r}: must be an integer tooth count")
+    if not isinstance(value, numbers.Integral):
+        if not (math.isfinite(float(value)) and float(value).is_integer()):
+            raise DesignError(f"{name}={value!r}: must be an integer tooth count")
+    value = int(value)
     if value < minimum:
         raise DesignError(f"{name}={value}: {rule}")
-    return int(value)
+    return value
 
 
 def _require_positive(name, value, unit):
@@ -87,7 +90,8 @@ class Design:
         if self.ring_teeth <= self.waves:
             raise DesignError(
                 f"ring_teeth={self.ring_teeth}: must exceed waves={self.waves} "
-                f"(movable_teeth = ring_teeth - waves must be at least 1)"
+                f"(a reducer with ratio ring_teeth / waves > 1; with ring_rotation='same', "
+                f"movable_teeth = ring_teeth - waves must be at least 1)"
             )
         for name, unit in (
             ("distribution_radius", "mm"),

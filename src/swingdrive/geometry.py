@@ -128,6 +128,10 @@ def outward_normal(tangent, position):
 
     The pitch curves of a valid design are star-shaped about ``O`` (the pin radius stays inside
     ``(rc - l, rc + l)``), so "away from the axis" is a well-defined side everywhere.
+
+    Only valid where the curve is star-shaped about ``O`` (its polar angle monotonic); a ring
+    pitch curve with a hooked tooth is not, and there this picks the inner side. The profiles and
+    kinematics use :func:`pitch_normal`, which is right everywhere.
     """
     n = unit(perp(tangent))
     flip = dot(n, position) < 0.0
@@ -347,7 +351,10 @@ def check_clearances(design, samples: int = 720) -> None:
                 f"{dmin - r:.3f} mm <= 0"
             )
         if np.any(_segments_intersect(o2[None, 0], o1[:, 0], o2[None, 1], o1[:, 1])):
-            raise DesignError("rod_length: neighbouring swing rods cross during the cycle")
+            raise DesignError(
+                f"rod_length={design.rod_length:g} mm: neighbouring swing rods cross during the cycle "
+                f"(fewer movable_teeth, a shorter rod or a smaller swing_coefficient)"
+            )
     # Rod 0 against the wave generator, in the WG body frame.
     wg_u = np.linspace(0.0, 2.0 * np.pi, CYCLE_SAMPLES, endpoint=False)
     wg = actual_profile(design, wg_u, "wg")
@@ -372,3 +379,194 @@ def check_clearances(design, samples: int = 720) -> None:
             f"rod_length={l:g} mm: the swing rod cuts into the wave generator "
             f"(penetration {-clearance.min():.3f} mm); lengthen rod_length or reduce base_radius"
         )
+
+
+# --- undercut limit of the swing coefficient ----------------------------------------------------
+
+
+def _with_swing(design, swing_coefficient):
+    """A copy of ``design`` with another swing coefficient, without re-running validation.
+
+    Only for curvature studies: the copy may break a clearance rule, so it never leaves this module.
+    """
+    import copy
+
+    other = copy.copy(design)
+    object.__setattr__(other, "swing_coefficient", float(swing_coefficient))
+    return other
+
+
+def undercut_limit(design, member: str = "ring", samples: int = CYCLE_SAMPLES) -> float:
+    """Largest swing coefficient ``A`` [rad] for which ``member`` stays free of undercut.
+
+    All other dimensions are those of ``design``. The smallest pitch-curve radius of curvature on
+    the offset side (:func:`profile_checks`) falls as ``A`` grows (a larger swing sharpens the ring
+    tooth tip); the limit is where it equals the roller radius ``r``, found by bracketing on a grid
+    and then bisection (Wei 2020 sect. 5 and MODEL.md sect. 3: the authors choose ``A`` as large
+    as this rule allows). Searched up to the swing rule ``beta0 + 2 A < pi``; returns ``inf`` if
+    the member never undercuts in that range, ``0.0`` if it undercuts for every ``A``.
+
+    Parameters
+    ----------
+    design : Design
+    member : {"ring", "wg"}
+    samples : int
+        Phase samples per cycle for the curvature [-].
+
+    Returns
+    -------
+    float
+        The limit of ``A`` [rad], to about 1e-6 rad.
+    """
+    sign = offset_sign(member)
+    u = np.linspace(0.0, 2.0 * np.pi, samples, endpoint=False)
+    r = design.roller_radius
+
+    def margin(a):
+        kappa = sign * outward_curvature(_with_swing(design, a), u, member)
+        return r * float(kappa.max()) - 1.0  # > 0: undercut (radius below r on the offset side)
+
+    a_max = 0.5 * (math.pi - design.beta0) * (1.0 - 1e-9)
+    grid = np.linspace(0.0, a_max, 65)[1:]
+    values = [margin(a) for a in grid]
+    if values[0] > 0.0:
+        return 0.0
+    hits = [k for k, v in enumerate(values) if v > 0.0]
+    if not hits:
+        return math.inf
+    lo, hi = grid[hits[0] - 1], grid[hits[0]]
+    while hi - lo > 1e-7:
+        mid = 0.5 * (lo + hi)
+        if margin(mid) > 0.0:
+            hi = mid
+        else:
+            lo = mid
+    return 0.5 * (lo + hi)
+
+
+# --- manufacturing polylines ----------------------------------------------------------------------
+
+DEFAULT_CHORD_TOL = 1e-3  # [mm] 1 um: well below the 6 um component errors the paper studies
+_MAX_TURN = 0.25  # [rad] largest tangent turn of one segment, so that flat stretches keep their shape
+_CHECK_POINTS = 9  # interior points per segment at which the chord deviation is measured
+
+
+@dataclass(frozen=True)
+class ProfilePolyline:
+    """A closed polyline approximating a whole member's profile within a chord tolerance.
+
+    Attributes
+    ----------
+    member : str
+        ``"wg"`` or ``"ring"``.
+    curve : str
+        ``"actual"`` (the roller envelope, what is manufactured) or ``"pitch"``.
+    points : ndarray (n, 2)
+        Vertices [mm] in the member's body frame, counter-clockwise, first vertex not repeated.
+    phase : ndarray (n,)
+        Tooth phase ``u`` [rad] of each vertex (exact points of the curve).
+    chord_tol : float
+        Requested tolerance [mm].
+    max_chord_deviation : float
+        Largest distance [mm] from the true curve to the polyline, measured at
+        ``_CHECK_POINTS`` interior points of every segment.
+    """
+
+    member: str
+    curve: str
+    points: np.ndarray
+    phase: np.ndarray
+    chord_tol: float
+    max_chord_deviation: float
+
+
+def _curve_points(design, u, member, curve):
+    if curve == "actual":
+        return actual_profile(design, u, member)
+    if curve == "pitch":
+        return pitch_curve(design, u, member)[0]
+    raise ValueError(f"curve={curve!r}: choose 'actual' or 'pitch'")
+
+
+def _chord_deviation(design, u_a, u_b, member, curve):
+    """Largest distance of the curve between ``u_a`` and ``u_b`` from the chord, per segment [mm]."""
+    t = np.linspace(0.0, 1.0, _CHECK_POINTS + 2)[1:-1]
+    uu = u_a[:, None] + t[None, :] * (u_b - u_a)[:, None]
+    pts = _curve_points(design, uu, member, curve)
+    a = _curve_points(design, u_a, member, curve)[:, None, :]
+    b = _curve_points(design, u_b, member, curve)[:, None, :]
+    return _segment_distance(pts, a, b).max(axis=1)
+
+
+def profile_polyline(design, member: str, chord_tol: float = DEFAULT_CHORD_TOL, curve: str = "actual") -> ProfilePolyline:
+    """Closed polyline of a whole member (all WG lobes or all ring tooth spaces) for manufacturing.
+
+    Vertices are exact points of the curve. Their spacing follows the curvature: an arc of radius
+    ``rho`` whose tangent turns by ``dtheta`` departs from its chord by the sagitta
+    ``rho (1 - cos(dtheta / 2))``, so a segment may turn by at most
+    ``dtheta_max = 2 arccos(1 - tol / rho)`` (capped at ``_MAX_TURN``). The tangent of the actual
+    profile turns at the rate of the pitch curve's normal, ``|kappa| |C'|`` per unit phase, and its
+    radius is ``1 / |kappa_a|`` (:func:`profile_curvature`). Segments are placed by equidistributing
+    ``turn rate / dtheta_max`` over a cycle; then every segment's deviation is measured at interior
+    points and any segment above ``chord_tol`` is split until none is.
+
+    Parameters
+    ----------
+    design : Design
+    member : {"wg", "ring"}
+    chord_tol : float
+        Largest allowed distance between the curve and its polyline [mm], > 0.
+    curve : {"actual", "pitch"}
+
+    Returns
+    -------
+    ProfilePolyline
+
+    Raises
+    ------
+    DesignError
+        If the actual profile is undercut (the offset loops, no manufacturable curve exists), or if
+        ``chord_tol`` is not a positive number.
+    """
+    if not (isinstance(chord_tol, (int, float)) and math.isfinite(chord_tol) and chord_tol > 0.0):
+        raise DesignError(f"chord_tol={chord_tol!r} mm: must be a positive number")
+    sign = offset_sign(member)
+    if curve == "actual":
+        checks = profile_checks(design)
+        if (checks.ring_undercut if member == "ring" else checks.wg_undercut):
+            radius = checks.ring_min_curvature_radius_mm if member == "ring" else checks.wg_min_curvature_radius_mm
+            raise DesignError(
+                f"swing_coefficient={design.swing_coefficient:g} rad: the {member} profile is undercut "
+                f"(pitch-curve radius of curvature {radius:.3f} mm < roller_radius {design.roller_radius:g} mm), "
+                f"its actual profile loops and cannot be exported"
+            )
+    cycles = design.waves if member == "wg" else design.ring_teeth
+    # Dense grid over one cycle: turn rate and allowed turn per segment.
+    u = np.linspace(0.0, 2.0 * np.pi, 8 * CYCLE_SAMPLES + 1)
+    _, d1, _ = pitch_curve(design, u, member)
+    kappa = outward_curvature(design, u, member)
+    turn_rate = np.abs(kappa) * np.linalg.norm(d1, axis=-1)
+    rho = 1.0 / np.maximum(np.abs(profile_curvature(design, u, member) if curve == "actual" else kappa), 1e-300)
+    cos_half = np.clip(1.0 - chord_tol / rho, -1.0, 1.0)
+    max_turn = np.minimum(2.0 * np.arccos(cos_half), _MAX_TURN)
+    density = turn_rate / max_turn
+    cum = np.concatenate([[0.0], np.cumsum(0.5 * (density[1:] + density[:-1]) * np.diff(u))])
+    n_seg = max(int(math.ceil(1.2 * cum[-1])), 8)
+    knots = np.interp(np.linspace(0.0, cum[-1], n_seg + 1), cum, u)
+    knots[0], knots[-1] = 0.0, 2.0 * np.pi
+    knots = np.unique(knots)
+    for _ in range(40):
+        dev = _chord_deviation(design, knots[:-1], knots[1:], member, curve)
+        bad = dev > chord_tol
+        if not bad.any():
+            break
+        mids = 0.5 * (knots[:-1] + knots[1:])[bad]
+        knots = np.sort(np.concatenate([knots, mids]))
+    else:  # pragma: no cover - the curve is smooth, splitting converges quadratically
+        raise DesignError(f"chord_tol={chord_tol:g} mm: could not reach the tolerance")
+    cycle_u = knots[:-1]
+    phase = (cycle_u[None, :] + 2.0 * np.pi * np.arange(cycles)[:, None]).ravel()
+    points = _curve_points(design, phase, member, curve)
+    if member_rate(design, member) > 0.0:  # the curve runs clockwise with u: reverse to CCW
+        points, phase = points[::-1], phase[::-1]
+    return ProfilePolyline(member, curve, points, phase, float(chord_tol), float(dev.max()))

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from swingdrive.geometry import cross, dot, outward_normal, perp, pin_tooth0, relative_tangent, rotate, swing_angle, unit
+from swingdrive.geometry import cross, dot, perp, pin_tooth0, pitch_normal, relative_tangent, rotate, swing_angle, unit
 
 DWELL_TOL = 1e-9  # |moment arm| [mm] below which a point counts as a dwell point (ratios undefined)
 
@@ -110,8 +110,8 @@ def mesh_state(design, wg_angle, teeth=None) -> MeshState:
     beta, db, _ = swing_angle(design, u)
     rc, r = design.distribution_radius, design.roller_radius
     o2_0 = np.array([rc, 0.0])
-    n_h0 = outward_normal(relative_tangent(design, u, "wg"), x)
-    n_k0 = outward_normal(relative_tangent(design, u, "ring"), x)
+    n_h0 = pitch_normal(design, relative_tangent(design, u, "wg"), "wg")
+    n_k0 = pitch_normal(design, relative_tangent(design, u, "ring"), "ring")
     O1 = rotate(x, alpha)
     O2 = rotate(np.broadcast_to(o2_0, x.shape), alpha)
     n_H = rotate(n_h0, alpha)
@@ -140,3 +140,74 @@ def mesh_state(design, wg_angle, teeth=None) -> MeshState:
         pressure_angle_wg=np.arccos(np.clip(np.abs(dot(n_H, v_pin)), 0.0, 1.0)),
         pressure_angle_ring=np.arccos(np.clip(np.abs(dot(n_K, v_ring)), 0.0, 1.0)),
     )
+
+
+SUMMARY_SAMPLES = 721  # phase samples over one lift for the pressure-angle ranges (0.25 deg steps of u)
+
+
+def design_summary(design) -> dict:
+    """Everything a designer checks about a drive, as plain numbers (lengths [mm], angles [deg]).
+
+    Combines the validated dimensions, the derived tooth counts and angles, the undercut report of
+    both profiles (:func:`swingdrive.geometry.profile_checks`), the undercut limit of the swing
+    coefficient (:func:`swingdrive.geometry.undercut_limit`), the radial extent of the profiles
+    and the pressure-angle ranges over the lift interval, where a tooth drives. The ring pressure
+    angle is 90 deg at the dwell points (the normal is radial there and gives the ring no torque),
+    so its useful figure is the minimum over the lift; its complement is the best transmission
+    angle. Every tooth runs the same law, so tooth 0 stands for all.
+
+    Returns
+    -------
+    dict
+        Keys: the design parameters; ``movable_teeth``, ``ratio``, ``signed_ratio``,
+        ``beta0_deg``, ``beta_max_deg``, ``swing_deg`` (full swing ``2 A``), ``pitch_radius_mm``,
+        ``pin_radius_min_mm``, ``pin_radius_max_mm``, ``wg_profile_radius_min_mm``,
+        ``wg_profile_radius_max_mm``, ``ring_profile_radius_min_mm``, ``ring_profile_radius_max_mm``,
+        ``ring_min_curvature_radius_mm``, ``wg_min_curvature_radius_mm``,
+        ``ring_undercut_margin_mm``, ``wg_undercut_margin_mm``, ``ring_undercut``, ``wg_undercut``,
+        ``undercut``, ``undercut_limit_swing_coefficient_rad`` (ring; ``inf`` if none),
+        ``swing_coefficient_margin_rad``, ``wg_pressure_angle_deg`` and
+        ``ring_pressure_angle_deg`` (``[min, max]`` over the lift), ``ring_max_transmission_angle_deg``,
+        ``warnings`` (list of str).
+    """
+    from swingdrive.geometry import actual_profile, pin_radius, profile_checks, undercut_limit
+
+    checks = profile_checks(design)
+    limit = undercut_limit(design, "ring")
+    u = np.linspace(0.0, np.pi, SUMMARY_SAMPLES)
+    state = mesh_state(design, u / design.waves, [0])
+    wg_deg = np.degrees(state.pressure_angle_wg[:, 0])
+    ring_deg = np.degrees(state.pressure_angle_ring[:, 0])
+    beta_max = design.beta0 + 2.0 * design.swing_coefficient
+    wg_r = np.linalg.norm(actual_profile(design, np.linspace(0.0, 2 * np.pi, 2048), "wg"), axis=-1)
+    ring_r = np.linalg.norm(actual_profile(design, np.linspace(0.0, 2 * np.pi, 2048), "ring"), axis=-1)
+    out = dict(design.to_dict())
+    out.update(
+        movable_teeth=design.movable_teeth,
+        ratio=design.ratio,
+        signed_ratio=design.signed_ratio,
+        beta0_deg=float(np.degrees(design.beta0)),
+        beta_max_deg=float(np.degrees(beta_max)),
+        swing_deg=float(np.degrees(2.0 * design.swing_coefficient)),
+        pitch_radius_mm=design.pitch_radius,
+        pin_radius_min_mm=float(pin_radius(design, design.beta0)),
+        pin_radius_max_mm=float(pin_radius(design, beta_max)),
+        wg_profile_radius_min_mm=float(wg_r.min()),
+        wg_profile_radius_max_mm=float(wg_r.max()),
+        ring_profile_radius_min_mm=float(ring_r.min()),
+        ring_profile_radius_max_mm=float(ring_r.max()),
+        ring_min_curvature_radius_mm=checks.ring_min_curvature_radius_mm,
+        wg_min_curvature_radius_mm=checks.wg_min_curvature_radius_mm,
+        ring_undercut_margin_mm=checks.ring_undercut_margin_mm,
+        wg_undercut_margin_mm=checks.wg_undercut_margin_mm,
+        ring_undercut=checks.ring_undercut,
+        wg_undercut=checks.wg_undercut,
+        undercut=checks.undercut,
+        undercut_limit_swing_coefficient_rad=limit,
+        swing_coefficient_margin_rad=limit - design.swing_coefficient,
+        wg_pressure_angle_deg=[float(wg_deg.min()), float(wg_deg.max())],
+        ring_pressure_angle_deg=[float(ring_deg.min()), float(ring_deg.max())],
+        ring_max_transmission_angle_deg=float(90.0 - ring_deg.min()),
+        warnings=checks.messages(),
+    )
+    return out
