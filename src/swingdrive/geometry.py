@@ -530,7 +530,7 @@ def profile_polyline(design, member: str, chord_tol: float = DEFAULT_CHORD_TOL, 
     """
     if not (isinstance(chord_tol, (int, float)) and math.isfinite(chord_tol) and chord_tol > 0.0):
         raise DesignError(f"chord_tol={chord_tol!r} mm: must be a positive number")
-    sign = offset_sign(member)
+    offset_sign(member)  # validates the member name before any work
     if curve == "actual":
         checks = profile_checks(design)
         if (checks.ring_undercut if member == "ring" else checks.wg_undercut):

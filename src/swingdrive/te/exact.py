@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from swingdrive.geometry import dot, outward_normal, perp, pitch_curve, rotate, unit
+from swingdrive.geometry import dot, perp, pitch_curve, pitch_normal, rotate, unit
 from swingdrive.kinematics import mesh_state
 from swingdrive.te.errors import ErrorSet
 from swingdrive.te.first_order import ring_space, valid_mask
@@ -42,8 +42,7 @@ MAX_V_STEP = 0.2  # [rad] damping: no Newton step moves the contact parameter fu
 def _nominal_envelope(design, v, member: str):
     """Pitch curve point and its outward normal at parameter ``v``."""
     curve, d1, _ = pitch_curve(design, v, member)
-    n = outward_normal(d1, curve)
-    return curve, n
+    return curve, pitch_normal(design, d1, member)
 
 
 def _wg_surface(design, errors: ErrorSet, v):
