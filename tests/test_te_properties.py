@@ -12,7 +12,7 @@ from swingdrive.te.api import per_tooth_te
 from swingdrive.te.errors import parameter_count
 
 
-@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
 @given(design_kwargs(), st.integers(0, 2**32 - 1))
 def test_exact_and_linear_agree_for_small_errors_on_any_valid_design(kwargs, seed):
     try:
@@ -25,7 +25,10 @@ def test_exact_and_linear_agree_for_small_errors_on_any_valid_design(kwargs, see
     zero = per_tooth_te(d, ErrorSet.zero(d), phi, teeth, "exact")
     assert np.abs(zero[0]).max() < 1e-11  # nominal geometry: round-off only
     rng = np.random.default_rng(seed)
-    e = ErrorSet.from_vector(d, rng.normal(0.0, 1e-5 * d.distribution_radius, size=parameter_count(d)))
+    # errors of 1e-4 of the pin's stroke (~ l 2A): the expansion parameter of the first-order model is
+    # the error over the stroke, so this keeps every design equally deep in the first-order regime
+    stroke = 2.0 * d.rod_length * d.swing_coefficient
+    e = ErrorSet.from_vector(d, rng.normal(0.0, 1e-4 * stroke, size=parameter_count(d)))
     diffs = []
     for k in (1.0, 0.1):
         ek = e.scaled(k)
