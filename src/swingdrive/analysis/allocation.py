@@ -1,0 +1,258 @@
+"""Tolerance allocation: the cheapest tolerances that meet a TE budget at a required yield.
+
+This is the paper's stated purpose, "the rational allocation of machining errors and assembling
+errors" (Wei 2020, abstract), as an optimisation problem:
+
+    minimise   sum_k c_k / t_k                        (cost: a tighter tolerance costs more)
+    subject to P(peak-to-peak TE <= spec) >= yield     (over the drives built to t)
+               t_k in [t_k0 / F, t_k0 F]               (a credible range about the drawing's values)
+
+with one tolerance ``t_k`` per error group (a group's entries keep their ratios,
+:meth:`~swingdrive.analysis.tolerance.ToleranceSpec.with_group_tolerances`). The reciprocal cost
+model is the classic one of tolerance-cost studies (cost grows without bound as the tolerance
+closes); the factors ``c_k`` are the ``cost`` of each ``[tolerances]`` entry.
+
+How it is made smooth enough for scipy. The yield of a Monte Carlo sample is a step function of
+the tolerances; its equivalent constraint "the yield-quantile of the peak-to-peak is below the
+spec" is continuous. With *common random numbers* (every trial tolerance scales the same
+standardised draws; :mod:`swingdrive.analysis.tolerance`) each assembly's peak-to-peak is a
+continuous, piecewise smooth function of ``t``, so the quantile is too, and SLSQP with finite
+differences in ``log t`` (steps of :data:`FD_STEP`, wide enough to step over the kinks between
+assemblies) finds the optimum. The peak-to-peak is positively homogeneous of degree one in ``t``
+(the models are linear), which gives the starting point (the drawing's tolerances scaled to meet
+the spec) and a final exact rescaling onto the constraint.
+
+The optimisation sample decides the ratios between the tolerances. Tuned to its own sample, the
+optimum would fall a little short on new drives (the optimiser exploits that sample's luck), so
+the overall scale is then calibrated on a second, larger independent sample, and a third, fresh
+Monte Carlo verifies the yield of the tolerances found, with its confidence interval: the honest
+figure to quote.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy import optimize
+
+from swingdrive.analysis.tolerance import (
+    DEFAULT_STEP_DEG,
+    MC_COMBINES,
+    ToleranceSpec,
+    _check_samples,
+    _check_seed,
+    _choice,
+    draw_assemblies,
+    linear_te,
+    monte_carlo,
+    tolerances_from_table,
+)
+from swingdrive.config import require_number
+from swingdrive.exceptions import ConfigError
+
+DEFAULT_OPT_SAMPLES = 4000  # assemblies in the optimisation sample: its p95 is within ~1.5 % (95 %
+# interval), fine enough to place the optimum; the verification run gives the quotable yield
+DEFAULT_VERIFY_SAMPLES = 20_000  # fresh assemblies for the verification: yield known to +-0.3 % at 95 %
+DEFAULT_BOUNDS_FACTOR = 10.0  # a tolerance may move a decade either way from the drawing's value
+FD_STEP = 1e-3  # finite-difference step in log t: 0.1 % changes, larger than the kinks of the quantile
+MAX_ITER = 40  # SLSQP iterations: on the paper drive the cost settles within 0.1 % in ~15
+FTOL = 1e-4  # relative cost change at which SLSQP stops: below what a 4000-assembly sample resolves
+
+
+@dataclass
+class AllocationResult:
+    """Tolerances that minimise cost at the required yield.
+
+    Attributes
+    ----------
+    tolerances : dict group -> tolerance [mm]
+    spec : ToleranceSpec, the allocated tolerances (every entry, ready for :func:`monte_carlo`)
+    cost : float, ``sum c_k / t_k``; ``initial_cost`` the same for the starting tolerances
+    predicted_yield : float, on the optimisation sample
+    verified_yield, verified_ci : yield of a fresh Monte Carlo and its Wilson interval
+    """
+
+    spec_rad: float
+    yield_target: float
+    tolerances: dict
+    costs: dict
+    cost: float
+    initial_tolerances: dict
+    initial_cost: float
+    predicted_yield: float
+    verified_yield: float
+    verified_ci: list
+    verify_samples: int
+    spec: ToleranceSpec
+    success: bool
+    message: str
+    evaluations: int
+    info: dict = field(default_factory=dict)
+
+    def to_dict(self) -> dict:
+        return {
+            "spec_arcsec": math.degrees(self.spec_rad) * 3600.0,
+            "yield_target": self.yield_target,
+            "tolerances_mm": dict(self.tolerances),
+            "cost_factors": dict(self.costs),
+            "cost": self.cost,
+            "initial_tolerances_mm": dict(self.initial_tolerances),
+            "initial_cost": self.initial_cost,
+            "predicted_yield": self.predicted_yield,
+            "verified_yield": self.verified_yield,
+            "verified_yield_ci": list(self.verified_ci),
+            "verify_samples": self.verify_samples,
+            "success": self.success,
+            "message": self.message,
+            "evaluations": self.evaluations,
+        }
+
+
+def allocate(design, tolerances: ToleranceSpec | dict | None = None, *, spec_rad: float, yield_target: float,
+             samples: int = DEFAULT_OPT_SAMPLES, verify_samples: int = DEFAULT_VERIFY_SAMPLES, seed: int = 0,
+             model: str = "linear", combine: str = "loaded", step_deg: float = DEFAULT_STEP_DEG,
+             bounds_factor: float = DEFAULT_BOUNDS_FACTOR, costs: dict | None = None) -> AllocationResult:
+    """Cheapest tolerance per error group meeting ``P(peak-to-peak <= spec_rad) >= yield_target``.
+
+    Parameters
+    ----------
+    design : Design
+    tolerances : ToleranceSpec or dict, optional
+        Starting tolerances, distributions and cost factors (default: the paper's 0.006 mm).
+    spec_rad : float
+        Peak-to-peak TE budget [rad], positive.
+    yield_target : float
+        Required fraction of drives within the budget, in (0, 1).
+    samples : int
+        Assemblies of the optimisation sample (fixed random streams, seed ``seed``).
+    verify_samples : int
+        Assemblies of the calibration (seed ``seed + 1``) and of the verification run (seed
+        ``seed + 2``), each independent of the optimisation sample.
+    model : {"linear", "paper"}
+    combine : {"loaded", "rigid"}
+    step_deg : float
+        WG step [deg] of the grid of one ring revolution.
+    bounds_factor : float
+        Each tolerance stays within ``[t0 / F, t0 F]`` of its starting value ``t0``; ``F > 1``.
+    costs : dict, optional
+        Cost factors ``c_k`` by group, overriding the ``cost`` entries of the table.
+
+    Returns
+    -------
+    AllocationResult
+        ``success`` is False when the budget cannot be met within the bounds (the tightest
+        tolerances are then returned with their yield).
+    """
+    spec_rad = require_number(spec_rad, "spec", unit="rad", allow_negative=False)
+    if spec_rad <= 0:
+        raise ConfigError(f"spec={spec_rad:g} rad: the peak-to-peak TE budget must be positive")
+    if isinstance(yield_target, bool) or not isinstance(yield_target, (int, float)) or not 0.0 < yield_target < 1.0:
+        raise ConfigError(f"yield={yield_target!r}: must lie strictly between 0 and 1")
+    samples = _check_samples(samples)
+    verify_samples = _check_samples(verify_samples, "verify_samples")
+    seed = _check_seed(seed)
+    _choice("model", model, ("paper", "linear"))
+    _choice("combine", combine, MC_COMBINES)
+    bounds_factor = require_number(bounds_factor, "bounds_factor")
+    if bounds_factor <= 1.0:
+        raise ConfigError(f"bounds_factor={bounds_factor:g}: must be greater than 1")
+    spec = tolerances if isinstance(tolerances, ToleranceSpec) else tolerances_from_table(tolerances, design)
+    groups = list(spec.groups)
+    if not groups:
+        raise ConfigError("tolerances: every tolerance is 0, there is nothing to allocate")
+    cost_f = {g: float(spec.costs.get(g, 1.0)) for g in groups}
+    for g, c in (costs or {}).items():
+        if g not in cost_f:
+            raise ConfigError(f"costs: {g!r} is not a toleranced group ({', '.join(groups)})")
+        c = require_number(c, f"costs[{g}]", allow_negative=False)
+        if c <= 0:
+            raise ConfigError(f"costs[{g}]={c:g}: must be positive (the cost model is c / t)")
+        cost_f[g] = c
+    c_vec = np.array([cost_f[g] for g in groups])
+    t0 = np.array([spec.group_tolerance(g) for g in groups])
+
+    # fixed draws (common random numbers) and the unscaled evaluator in the draw layout
+    base = linear_te(design, None, model=model, combine=combine, orders=(), wg_orders=spec.wg_orders,
+                     step_deg=step_deg)
+    cols = spec.draw_columns
+    z = draw_assemblies(spec, seed, 0, samples, layout="draws")
+    unit_scale = spec.scale()[cols]  # entry tolerances at the starting point
+    group_of_col = np.array([_group_of(spec, c) for c in cols])
+    ref = {g: spec.group_tolerance(g) for g in groups}
+    evaluations = [0]
+
+    def quantile_p2p(t, values=False, draws=None):
+        factors = {g: t[k] / ref[g] for k, g in enumerate(groups)}
+        s = unit_scale * np.array([factors.get(g, 1.0) for g in group_of_col])
+        evaluations[0] += 1
+        p2p = base.scaled(s, rows=cols).metrics(z if draws is None else draws)["peak_to_peak"]
+        return p2p if values else float(np.quantile(p2p, yield_target))
+
+    lo, hi = np.log(t0 / bounds_factor), np.log(t0 * bounds_factor)
+    q0 = quantile_p2p(t0)
+    # homogeneity: scaling every tolerance by s scales every peak-to-peak by s
+    y_start = np.clip(np.log(t0 * spec_rad / q0), lo, hi)
+    log_spec = math.log(spec_rad)
+
+    def cost(y):
+        return float(np.sum(c_vec * np.exp(-y)))
+
+    def cost_grad(y):
+        return -c_vec * np.exp(-y)
+
+    def margin(y):  # >= 0 when the yield is met
+        return np.array([log_spec - math.log(quantile_p2p(np.exp(y)))])
+
+    scale0 = cost(np.log(t0))  # the objective is normalised so that SLSQP's ftol is relative
+    sol = optimize.minimize(lambda y: cost(y) / scale0, y_start, jac=lambda y: cost_grad(y) / scale0,
+                            method="SLSQP", bounds=list(zip(lo, hi)), constraints=[{"type": "ineq", "fun": margin}],
+                            options={"maxiter": MAX_ITER, "eps": FD_STEP, "ftol": FTOL})
+    y = np.clip(sol.x, lo, hi)
+    # land on the constraint: rescale (homogeneity), clipped to the bounds
+    y = _rescale(y, quantile_p2p, spec_rad, lo, hi)
+    p2p_opt = quantile_p2p(np.exp(y), values=True)
+    predicted = float(np.mean(p2p_opt <= spec_rad))
+    # calibrate the overall scale on an independent, larger sample: the optimum is tuned to its own
+    # sample and would fall a little short on new drives (a winner's curse of ~1 % in yield)
+    cal_z = draw_assemblies(spec, seed + 1, 0, verify_samples, layout="draws")
+    y = _rescale(y, lambda t, values=False: quantile_p2p(t, values, cal_z), spec_rad, lo, hi)
+    t = np.exp(y)
+    q = quantile_p2p(t, draws=cal_z)
+    feasible = q <= spec_rad * (1 + 1e-9)
+    tol = {g: float(t[k]) for k, g in enumerate(groups)}
+    allocated = spec.with_group_tolerances(tol)
+    check = monte_carlo(design, allocated, samples=verify_samples, seed=seed + 2, model=model, combine=combine,
+                        step_deg=step_deg, orders=())
+    ver = check.yield_at(spec_rad)
+    if not feasible:
+        msg = (f"the budget cannot be met within bounds_factor={bounds_factor:g}: at the tightest tolerances the "
+               f"{yield_target:.4g}-quantile of peak-to-peak is {math.degrees(q) * 3600:.4g} arcsec")
+    else:
+        msg = "optimum found" if sol.success else f"SLSQP stopped ({sol.message}); the tolerances meet the budget"
+    return AllocationResult(spec_rad, float(yield_target), tol, cost_f, cost(y), {g: float(v) for g, v in zip(groups, t0)},
+                            cost(np.log(t0)), predicted, ver["yield"], ver["ci"], verify_samples, allocated,
+                            bool(feasible), msg, evaluations[0], {"slsqp": {"nit": int(sol.nit), "status": int(sol.status)}})
+
+
+def _rescale(y, quantile, spec_rad, lo, hi):
+    """Scale every tolerance by one factor so that the quantile meets the spec (within the bounds).
+
+    The peak-to-peak is homogeneous of degree one in the tolerances, so one step is exact unless
+    a bound clips; a few steps settle the clipped case.
+    """
+    for _ in range(4):
+        q = quantile(np.exp(y))
+        step = math.log(spec_rad / q)
+        y = np.clip(y + step, lo, hi)
+        if abs(step) < 1e-12:
+            break
+    return y
+
+
+def _group_of(spec: ToleranceSpec, column: int) -> str:
+    for it in spec.items:
+        if column in it.columns:
+            return it.group
+    raise ValueError(f"parameter column {column} belongs to no tolerance entry")

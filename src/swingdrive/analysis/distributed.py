@@ -1,0 +1,179 @@
+"""Running tolerance studies on a Dask cluster: millions of assemblies, sweeps over designs.
+
+The Monte Carlo of :mod:`swingdrive.analysis.tolerance` is a list of independent chunks, each a
+range of assemblies whose random draws depend only on the seed and the assembly index (one PCG64
+stream per block of :data:`~swingdrive.analysis.tolerance.BLOCK` assemblies). A chunk computed
+in this process, on a thread of a local cluster or on a remote worker is therefore the same
+numbers, and the results are gathered back in chunk order. That is the contract the tests check:
+a ``LocalCluster`` gives exactly the in-process result for the same seed.
+
+Default (``scheduler=None``): chunks run in this process on one thread per core, each with a
+single-threaded BLAS. A chunk is a matrix product followed by reductions and the next chunk's
+random draws, which are single-threaded; with BLAS on every core they would leave a core idle
+between products, with one chunk per core every core stays busy (measured on the 2-core
+development machine: 0.47 s against 0.59 s for 1e5 assemblies). BLAS threads are limited with
+threadpoolctl when it is installed, else through the OpenBLAS bundled with NumPy; when neither
+is possible the chunks run one after another. The numbers are the same either way. With
+``scheduler="tcp://host:8786"`` (or a ``distributed.Client``) the precomputed influence matrices
+are scattered once to every worker and the chunks are submitted as tasks.
+"""
+
+from __future__ import annotations
+
+import os
+from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import as_completed as as_completed_threads
+from contextlib import contextmanager
+
+from swingdrive.exceptions import ConfigError
+
+
+def _client_for(scheduler):
+    """A ``distributed.Client`` for ``scheduler`` and whether we own it (and must close it)."""
+    from distributed import Client
+
+    if isinstance(scheduler, Client):
+        return scheduler, False
+    if not isinstance(scheduler, str) or not scheduler.strip():
+        raise ConfigError(f"scheduler={scheduler!r}: must be a dask.distributed address like tcp://host:8786")
+    try:
+        return Client(scheduler, timeout="10s", set_as_default=False), True
+    except (OSError, TimeoutError) as exc:
+        raise ConfigError(f"scheduler={scheduler!r}: cannot connect to a dask.distributed scheduler ({exc})") from None
+
+
+def _run(evaluator, spec, seed, start, stop):
+    from swingdrive.analysis.tolerance import evaluate_chunk
+
+    return evaluate_chunk(evaluator, spec, seed, start, stop)
+
+
+def _openblas_thread_functions():
+    """``(get, set)`` of the OpenBLAS that NumPy loaded, or ``None`` (another BLAS, or not found)."""
+    import ctypes
+
+    try:
+        with open("/proc/self/maps") as fh:
+            paths = sorted({ln.split()[-1] for ln in fh if "openblas" in ln.split()[-1].lower() and ".so" in ln})
+    except OSError:
+        return None
+    for path in paths:
+        try:
+            lib = ctypes.CDLL(path)
+        except OSError:
+            continue
+        for prefix in ("scipy_openblas", "openblas"):
+            for suffix in ("64_", ""):
+                get, put = f"{prefix}_get_num_threads{suffix}", f"{prefix}_set_num_threads{suffix}"
+                if hasattr(lib, get) and hasattr(lib, put):
+                    return getattr(lib, get), getattr(lib, put)
+    return None
+
+
+@contextmanager
+def single_threaded_blas():
+    """Limit BLAS to one thread inside the block; yields whether the limit could be set."""
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:
+        threadpool_limits = None
+    if threadpool_limits is not None:
+        with threadpool_limits(1, user_api="blas"):
+            yield True
+        return
+    funcs = _openblas_thread_functions()
+    if funcs is None:
+        yield False
+        return
+    get, put = funcs
+    old = int(get())
+    put(1)
+    try:
+        yield True
+    finally:
+        put(old)
+
+
+def in_process_workers() -> int:
+    """Threads for in-process chunks: one per core available to this process."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):  # pragma: no cover - not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def map_chunks(evaluator, spec, seed: int, bounds, *, scheduler=None, progress: bool = False,
+               workers: int | None = None, on_result=None) -> list:
+    """Metrics of every chunk ``(start, stop)`` in ``bounds``, in that order.
+
+    Parameters
+    ----------
+    evaluator : LinearTE
+        The fast evaluator in the draw layout (:func:`~swingdrive.analysis.tolerance.fast_evaluator`).
+    spec : ToleranceSpec
+    seed : int
+    bounds : list of (int, int)
+        Assembly ranges; every ``start`` a multiple of ``BLOCK``.
+    scheduler : None, str or distributed.Client
+        ``None``: in this process; otherwise a dask.distributed scheduler address or client.
+    progress : bool
+        tqdm bar on stderr, counting assemblies.
+    workers : int, optional
+        In-process threads (default :func:`in_process_workers`); 1 runs the chunks in order.
+    on_result : callable, optional
+        ``on_result(k, metrics)`` receives chunk ``k`` as soon as it is done, and the returned
+        list holds ``None`` instead (so that a large run never holds its results twice).
+    """
+    keep = (lambda k, r: r) if on_result is None else (lambda k, r: on_result(k, r))
+    from swingdrive.analysis.tolerance import _progress_bar
+
+    total = sum(b - a for a, b in bounds)
+    with _progress_bar(total, progress, "Monte Carlo") as bar:
+        if scheduler is None:
+            workers = in_process_workers() if workers is None else int(workers)
+            if workers > 1 and len(bounds) > 1:
+                with single_threaded_blas() as limited:
+                    if limited:
+                        out = [None] * len(bounds)
+                        with ThreadPoolExecutor(workers) as pool:
+                            futures = {pool.submit(_run, evaluator, spec, seed, a, b): k
+                                       for k, (a, b) in enumerate(bounds)}
+                            for fut in as_completed_threads(futures):
+                                k = futures[fut]
+                                out[k] = keep(k, fut.result())
+                                bar.update(bounds[k][1] - bounds[k][0])
+                        return out
+            out = []
+            for k, (a, b) in enumerate(bounds):
+                out.append(keep(k, _run(evaluator, spec, seed, a, b)))
+                bar.update(b - a)
+            return out
+        from distributed import as_completed
+
+        client, owned = _client_for(scheduler)
+        try:
+            with client.as_current():
+                ev, sp = client.scatter([evaluator, spec], broadcast=True)
+                futures = [client.submit(_run, ev, sp, seed, a, b, pure=False) for a, b in bounds]
+                index = {f.key: k for k, f in enumerate(futures)}
+                out = [None] * len(futures)
+                for fut in as_completed(futures):
+                    k = index[fut.key]
+                    out[k] = keep(k, fut.result())
+                    fut.release()
+                    bar.update(bounds[k][1] - bounds[k][0])
+                return out
+        finally:
+            if owned:
+                client.close()
+
+
+def monte_carlo_sweep(designs, tolerances=None, *, scheduler=None, **kwargs) -> list:
+    """:func:`~swingdrive.analysis.tolerance.monte_carlo` for each design of a sweep.
+
+    Each design gets the same seed, hence the same standardised assemblies (common random numbers:
+    differences between designs are not sampling noise). ``kwargs`` go to ``monte_carlo``.
+    """
+    from swingdrive.analysis.tolerance import monte_carlo
+
+    return [monte_carlo(d, tolerances, scheduler=scheduler, **kwargs) for d in designs]

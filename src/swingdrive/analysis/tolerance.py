@@ -1,0 +1,989 @@
+"""From tolerances to the distribution of transmission error over many built drives.
+
+The question an engineer asks before releasing drawings: if every part is made anywhere inside
+its tolerance, how much TE will the drives we build show, and what fraction of them meets the
+accuracy budget? This module answers it by Monte Carlo over assemblies.
+
+What a tolerance means (the ``[tolerances]`` table)
+---------------------------------------------------
+- A *scalar* error (swing-rod length, WG profile constant or harmonic, ring form, radial and
+  pitch errors) is a signed deviation. ``distribution = "normal"`` reads the tolerance ``t`` as
+  the process's three-sigma band (mean 0, sigma ``t/3``, :data:`NORMAL_SIGMAS`): the usual
+  reading of a drawing tolerance for a capable process (Cp = 1, 99.73 % of parts in tolerance).
+  ``"uniform"`` spreads the deviation evenly on ``[-t, t]``: the pessimistic reading when
+  nothing is known about the process but that parts are inspected to the limits.
+- An *eccentricity* (WG, swing-rod pivot, ring) is a position tolerance: the drawing says the
+  centre lies within a circle of radius ``t`` about its nominal place, and says nothing about
+  direction. The offset vector is therefore drawn uniformly over that disc (radius ``t sqrt(U)``,
+  direction uniform), not as two independent ``+-t`` components, which would allow offsets up to
+  ``t sqrt 2`` in the corners of a square the drawing does not permit.
+- A WG profile harmonic ``a cos(n psi - p)`` takes its amplitude from the entry's distribution
+  and a phase uniform on ``[0, 2 pi)``: the orientation of a form error on the cam is random.
+- Per-rod and per-tooth-space errors are drawn independently for each rod and each space: each
+  rod and each tooth space is a separately made feature.
+
+An empty or absent ``[tolerances]`` is the paper's study condition (Wei 2020, sect. 5): 0.006 mm
+on each of the six errors, scalar errors normal. In a non-empty table an omitted error is exact
+(tolerance 0). An optional ``cost`` per entry is the factor ``c_k`` of the allocation cost model
+``c_k / t_k`` (:mod:`swingdrive.analysis.allocation`).
+
+Why the Monte Carlo is fast
+---------------------------
+The ``paper`` and ``linear`` models are linear in the error parameters
+(:meth:`swingdrive.te.errors.ErrorSet.to_vector`), so the influence coefficients of a design are
+computed once and a chunk of assemblies is one matrix product: draws ``(n, n_params)`` times the
+coefficient matrix. For ``loaded`` that matrix is the OT^2-weighted drive influence
+``(n_params, n_phi)``; the mean, the RMS (a quadratic form with the Gram matrix) and the order
+amplitudes (a projection on ``cos``/``sin`` of the ring angle) are linear or quadratic in the
+draws and cost ``n_params^2`` per assembly, so only the peak-to-peak and max |TE| need the full
+``(n, n_phi)`` product. For ``rigid`` the product is taken against the per-tooth tensor of the
+driving (and, for the jam check, returning) teeth, and the maximum over driving teeth is taken
+per angle. Chunks are sized from a memory budget, so memory is bounded whatever the sample count.
+
+Reproducibility
+---------------
+Assemblies are drawn in blocks of :data:`BLOCK`; block ``b`` draws from its own PCG64 stream
+seeded by ``SeedSequence(seed, spawn_key=(b,))`` (the ``b``-th child of ``SeedSequence(seed)``).
+Assembly ``i`` is therefore the same drive whatever the chunk size, the scheduler or the number
+of workers, and the allocation optimiser sees the same assemblies at every trial tolerance
+(common random numbers: draws are made at unit tolerance and scaled).
+
+Metrics of one assembly over one ring revolution (invalid points left out): peak-to-peak TE,
+max |TE|, RMS of TE (about zero: TE is a deviation from the nominal ring angle), mean TE, and
+the amplitude ``2/n |sum TE e^{-i k eta}|`` of chosen orders ``k`` per ring revolution (order 1:
+eccentricities; order ``Zk``: the ring's tooth spaces).
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import sys
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+from scipy import stats
+
+from swingdrive.config import as_table, check_keys, require_number
+from swingdrive.exceptions import ConfigError
+from swingdrive.te.api import influence_matrix, ring_revolution, transmission_error
+from swingdrive.te.combine import JAM_TOL_RAD
+from swingdrive.te.errors import ERROR_KEYS, PAPER_ERROR_MM, ErrorSet, parameter_names
+from swingdrive.te.first_order import first_order_coefficients
+
+DISTRIBUTIONS = ("normal", "uniform")
+NORMAL_SIGMAS = 3.0  # a tolerance is +-3 sigma of a normal process: Cp = 1, 99.73 % of parts inside
+DEFAULT_TOLERANCE_MM = PAPER_ERROR_MM  # the paper's study condition (Wei 2020, sect. 5): 0.006 mm each
+DEFAULT_DISTRIBUTION = "normal"
+DEFAULT_COST = 1.0  # cost factor c_k [cost unit x mm]: all errors equally expensive unless told
+DEFAULT_SAMPLES = 20_000  # p99 then has a 95 % bootstrap interval of about +-1 % of its value
+DEFAULT_STEP_DEG = 1.0  # [deg] WG step: 2160 points per ring revolution of the paper drive, ~180 per
+# ring tooth space, enough for peak-to-peak within 0.1 % of the 0.5 deg grid (the ~1/n^2 sampling loss)
+BLOCK = 256  # assemblies per random stream: the unit of reproducibility (chunks are whole blocks)
+DEFAULT_CHUNK_MIB = 16.0  # [MiB] per chunk (draws + metrics): ~25 000 assemblies, a task of ~0.2 s,
+# fine-grained enough for a progress bar and for spreading over a cluster
+MAX_CHUNK = 16 * BLOCK  # assemblies per chunk at most (4096, ~25 ms of work): many chunks keep every
+# core busy to the end of a run and the progress bar moving
+PRODUCT_BLOCK_MIB = 8  # [MiB] buffer of one block of the big product: cache-resident, so the max/min
+# reductions read it from cache (measured: 512-2048 rows run the product within 5 % of its peak)
+MODES = ("paper", "linear", "exact")
+MC_COMBINES = ("rigid", "loaded")
+
+_SCALAR_PARTS = {"wg_profile": ("constant", "harmonics"), "ring_profile": ("form", "radial", "pitch")}
+_ENTRY_KEYS_SCALAR = ("tolerance", "distribution", "cost")
+_ENTRY_KEYS_ECC = ("tolerance", "cost")
+_ECCENTRICITIES = ("wg_eccentricity", "rod_eccentricity", "ring_eccentricity")
+
+
+# --- tolerance specification -----------------------------------------------------------------
+@dataclass(frozen=True)
+class ToleranceItem:
+    """One toleranced feature family: its draw law and the parameter columns it fills.
+
+    ``columns`` has shape ``(m,)`` for scalar items (one independent draw per column) and
+    ``(m, 2)`` for polar items (eccentricity x/y, harmonic cos/sin), one independent draw per row.
+    """
+
+    group: str  # error group (one of ERROR_KEYS)
+    name: str  # e.g. "rod_length", "ring_profile.radial", "wg_profile.harmonics[0]"
+    law: str  # "normal" | "uniform" | "disc"
+    polar: bool  # True: a 2-vector of random direction; law gives its length
+    tolerance: float  # [mm]
+    columns: np.ndarray
+
+    @property
+    def n_draws(self) -> int:
+        return int(self.columns.shape[0])
+
+    @property
+    def n_uniform(self) -> int:
+        """Independent U(0, 1) variables per draw (for the Sobol design)."""
+        return self.n_draws * (2 if self.polar else 1)
+
+
+@dataclass(frozen=True)
+class ToleranceSpec:
+    """Validated tolerances of one design, mapped onto the TE parameter vector.
+
+    Attributes
+    ----------
+    items : tuple of ToleranceItem, in the order of :data:`ERROR_KEYS` (fixes the random streams).
+    n_params : int, length of the parameter vector (:func:`swingdrive.te.errors.parameter_names`).
+    wg_orders : tuple of int, WG profile harmonic orders carried in the parameter vector.
+    costs : dict group -> cost factor ``c_k``.
+    """
+
+    items: tuple
+    n_params: int
+    wg_orders: tuple = ()
+    costs: dict = field(default_factory=dict)
+
+    @property
+    def groups(self) -> tuple:
+        """Error groups with a positive tolerance, in the order of :data:`ERROR_KEYS`."""
+        present = {it.group for it in self.items if it.tolerance > 0}
+        return tuple(g for g in ERROR_KEYS if g in present)
+
+    def group_tolerance(self, group: str) -> float:
+        """The group's tolerance [mm]: the largest of its entries (what allocation scales)."""
+        tols = [it.tolerance for it in self.items if it.group == group]
+        if not tols:
+            raise ConfigError(f"group={group!r}: has no tolerance entry")
+        return max(tols)
+
+    def scale(self) -> np.ndarray:
+        """Per-parameter tolerance [mm], shape ``(n_params,)``; 0 for untoleranced parameters."""
+        out = np.zeros(self.n_params)
+        for it in self.items:
+            out[it.columns.ravel()] = it.tolerance
+        return out
+
+    def with_group_tolerances(self, tolerances: dict) -> "ToleranceSpec":
+        """A copy with group ``k``'s entries scaled so that its tolerance becomes ``tolerances[k]``.
+
+        Entries of one group keep their ratios (e.g. ring form : radial : pitch).
+        """
+        factors = {}
+        for g, t in tolerances.items():
+            t = require_number(t, f"tolerance[{g}]", unit="mm", allow_negative=False)
+            ref = self.group_tolerance(g)
+            if ref <= 0:
+                raise ConfigError(f"tolerance[{g}]: the group has tolerance 0 and cannot be scaled")
+            factors[g] = t / ref
+        items = tuple(replace(it, tolerance=it.tolerance * factors.get(it.group, 1.0)) for it in self.items)
+        return replace(self, items=items)
+
+    # --- draws at unit tolerance ----------------------------------------------------------
+    @property
+    def draw_columns(self) -> np.ndarray:
+        """Parameter index of each column of :meth:`draw_standard` (items in order, polar x then y)."""
+        cols = [it.columns.T.ravel() if it.polar else it.columns for it in self.items]
+        return np.concatenate(cols).astype(int) if cols else np.zeros(0, dtype=int)
+
+    def draw_standard(self, rng: np.random.Generator, n: int, out: np.ndarray | None = None) -> np.ndarray:
+        """Draws at unit tolerance, ``(n, len(draw_columns))``, item by item in contiguous columns.
+
+        The fast path works in this layout (the influence matrices are permuted to it once)
+        so that filling a block is slicing, not scattering.
+        """
+        width = sum(it.n_draws * (2 if it.polar else 1) for it in self.items)
+        z = np.empty((n, width)) if out is None else out
+        k = 0
+        for it in self.items:
+            m = it.n_draws
+            if it.polar:
+                if it.law == "disc":
+                    radius = np.sqrt(rng.random((n, m)))
+                else:
+                    radius = _scalar_draw(rng, it.law, (n, m))
+                angle = (2.0 * np.pi) * rng.random((n, m))
+                np.multiply(radius, np.cos(angle), out=z[:, k : k + m])
+                np.multiply(radius, np.sin(angle), out=z[:, k + m : k + 2 * m])
+                k += 2 * m
+            else:
+                z[:, k : k + m] = _scalar_draw(rng, it.law, (n, m))
+                k += m
+        return z
+
+    def draw(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        """Standardised draws ``(n, n_params)`` in parameter order (multiply by :meth:`scale` for mm)."""
+        z = np.zeros((n, self.n_params))
+        z[:, self.draw_columns] = self.draw_standard(rng, n)
+        return z
+
+    def uniform_layout(self) -> tuple[list, list]:
+        """Names and groups of the independent U(0, 1) inputs behind the draws (toleranced items only)."""
+        names, groups = [], []
+        for it in self.items:
+            if it.tolerance <= 0:
+                continue
+            for d in range(it.n_draws):
+                tags = ("radius", "angle") if it.polar else ("value",)
+                for tag in tags:
+                    names.append(f"{it.name}[{d}].{tag}")
+                    groups.append(it.group)
+        return names, groups
+
+    def from_uniform(self, u: np.ndarray) -> np.ndarray:
+        """Standardised draws ``(n, n_params)`` from U(0, 1) inputs laid out as :meth:`uniform_layout`.
+
+        Inverse-CDF transforms: normal ``Phi^-1(u) / 3``, uniform ``2u - 1``, disc radius
+        ``sqrt(u)``, polar direction ``2 pi u``. Same laws as :meth:`draw`.
+        """
+        u = np.asarray(u, dtype=float)
+        eps = 1e-12  # keeps Phi^-1 finite at u = 0 or 1 (a 7-sigma draw, not an infinite one)
+        u = np.clip(u, eps, 1.0 - eps)
+        z = np.zeros((u.shape[0], self.n_params))
+        k = 0
+        for it in self.items:
+            if it.tolerance <= 0:
+                continue
+            m = it.n_draws
+            if it.polar:
+                ur, ua = u[:, k : k + 2 * m : 2], u[:, k + 1 : k + 2 * m : 2]
+                radius = np.sqrt(ur) if it.law == "disc" else _scalar_from_uniform(it.law, ur)
+                angle = 2.0 * np.pi * ua
+                z[:, it.columns[:, 0]] = radius * np.cos(angle)
+                z[:, it.columns[:, 1]] = radius * np.sin(angle)
+                k += 2 * m
+            else:
+                z[:, it.columns] = _scalar_from_uniform(it.law, u[:, k : k + m])
+                k += m
+        if k != u.shape[1]:
+            raise ConfigError(f"uniform inputs have {u.shape[1]} columns, expected {k}")
+        return z
+
+    def to_dict(self) -> dict:
+        out = {}
+        for it in self.items:
+            out[it.name] = {"tolerance_mm": it.tolerance, "distribution": it.law, "count": it.n_draws}
+        return {"entries": out, "costs": dict(self.costs)}
+
+
+def _scalar_draw(rng, law, shape):
+    if law == "normal":
+        return rng.standard_normal(shape) / NORMAL_SIGMAS
+    return 2.0 * rng.random(shape) - 1.0
+
+
+def _scalar_from_uniform(law, u):
+    if law == "normal":
+        from scipy.special import ndtri
+
+        return ndtri(u) / NORMAL_SIGMAS
+    return 2.0 * u - 1.0
+
+
+# --- parsing [tolerances] -----------------------------------------------------------------------
+def _tolerance_value(table, where):
+    if "tolerance" not in table:
+        raise ConfigError(f"{where}: missing 'tolerance' [mm]")
+    return require_number(table["tolerance"], f"{where}.tolerance", unit="mm", allow_negative=False)
+
+
+def _distribution(table, where):
+    law = table.get("distribution", DEFAULT_DISTRIBUTION)
+    if law not in DISTRIBUTIONS:
+        raise ConfigError(f"{where}.distribution={law!r}: choose one of {', '.join(DISTRIBUTIONS)}")
+    return law
+
+
+def _cost(table, where):
+    if "cost" not in table:
+        return DEFAULT_COST
+    c = require_number(table["cost"], f"{where}.cost", allow_negative=False)
+    if c <= 0:
+        raise ConfigError(f"{where}.cost={c:g}: must be positive (the cost model is c / t)")
+    return c
+
+
+def default_tolerance_table() -> dict:
+    """The paper's study condition (Wei 2020, sect. 5) as a ``[tolerances]`` table: 0.006 mm each."""
+    t = DEFAULT_TOLERANCE_MM
+    return {
+        "wg_eccentricity": {"tolerance": t},
+        "wg_profile": {"tolerance": t, "distribution": DEFAULT_DISTRIBUTION},
+        "rod_eccentricity": {"tolerance": t},
+        "rod_length": {"tolerance": t, "distribution": DEFAULT_DISTRIBUTION},
+        "ring_eccentricity": {"tolerance": t},
+        "ring_profile": {"tolerance": t, "distribution": DEFAULT_DISTRIBUTION},
+    }
+
+
+def tolerances_from_table(table: dict | None, design) -> ToleranceSpec:
+    """Parse a ``[tolerances]`` table (mm) into a :class:`ToleranceSpec` for ``design``.
+
+    Entries (one per error of ``[errors]``)::
+
+        wg_eccentricity   = {tolerance = 0.006, cost = 1.0}           # position tolerance (disc)
+        rod_eccentricity  = {tolerance = 0.006}                       # each pivot independently
+        ring_eccentricity = {tolerance = 0.006}
+        rod_length        = {tolerance = 0.006, distribution = "normal"}   # each rod independently
+        wg_profile        = {tolerance = 0.006}                       # the constant normal deviation
+        wg_profile        = {constant = {tolerance = 0.004}, harmonics = [{order = 2, tolerance = 0.003,
+                             distribution = "uniform"}], cost = 2.0}
+        ring_profile      = {tolerance = 0.006}                       # form, radial and pitch alike
+        ring_profile      = {form = {tolerance = 0.004}, radial = {tolerance = 0.006},
+                             pitch = {tolerance = 0.008, distribution = "uniform"}}
+
+    An empty or absent table gives :func:`default_tolerance_table`; an omitted entry of a
+    non-empty table is exact.
+    """
+    table = dict(table or {}) or default_tolerance_table()
+    check_keys(table, ERROR_KEYS, "[tolerances]")
+    # WG harmonic orders must be known to lay out the parameter vector
+    wg_orders: list[int] = []
+    wg = table.get("wg_profile")
+    if isinstance(wg, dict):
+        for k, h in enumerate(wg.get("harmonics", []) or []):
+            hw = f"[tolerances].wg_profile.harmonics[{k}]"
+            h = as_table(h, hw)
+            order = h.get("order")
+            if isinstance(order, bool) or not isinstance(order, int) or order < 1:
+                raise ConfigError(f"{hw}.order={order!r}: must be a positive integer")
+            if order in wg_orders:
+                raise ConfigError(f"{hw}.order={order}: given twice; one entry per harmonic order")
+            wg_orders.append(order)
+    wg_orders = tuple(wg_orders)
+    names = parameter_names(design, wg_orders)
+    col = {n: i for i, n in enumerate(names)}
+    zb, zk = design.movable_teeth, design.ring_teeth
+    items, costs = [], {}
+
+    def scalar_item(group, name, entry, where, cols):
+        entry = as_table(entry, where)
+        check_keys(entry, ("tolerance", "distribution"), where)
+        return ToleranceItem(group, name, _distribution(entry, where), False, _tolerance_value(entry, where), np.asarray(cols))
+
+    for key in ERROR_KEYS:
+        if key not in table:
+            continue
+        where = f"[tolerances].{key}"
+        entry = as_table(table[key], where)
+        costs[key] = _cost(entry, where)
+        if key in _ECCENTRICITIES:
+            check_keys(entry, _ENTRY_KEYS_ECC, where)
+            t = _tolerance_value(entry, where)
+            if key == "wg_eccentricity":
+                cols = [[col["wg_ecc_x"], col["wg_ecc_y"]]]
+            elif key == "ring_eccentricity":
+                cols = [[col["ring_ecc_x"], col["ring_ecc_y"]]]
+            else:
+                cols = [[col[f"rod_ecc_x[{j}]"], col[f"rod_ecc_y[{j}]"]] for j in range(zb)]
+            items.append(ToleranceItem(key, key, "disc", True, t, np.asarray(cols)))
+        elif key == "rod_length":
+            check_keys(entry, _ENTRY_KEYS_SCALAR, where)
+            items.append(ToleranceItem(key, key, _distribution(entry, where), False, _tolerance_value(entry, where),
+                                       np.array([col[f"rod_length[{j}]"] for j in range(zb)])))
+        else:
+            parts = _SCALAR_PARTS[key]
+            if "tolerance" in entry:  # shorthand: one tolerance for every part
+                check_keys(entry, _ENTRY_KEYS_SCALAR, where)
+                if key == "wg_profile":
+                    entry = {"constant": {k: entry[k] for k in ("tolerance", "distribution") if k in entry}}
+                else:
+                    entry = {p: {k: entry[k] for k in ("tolerance", "distribution") if k in entry} for p in parts}
+            else:
+                check_keys(entry, parts + ("cost",), where)
+                if not any(p in entry for p in parts):
+                    raise ConfigError(f"{where}: give 'tolerance' or at least one of {', '.join(parts)}")
+            if key == "wg_profile":
+                if "constant" in entry:
+                    items.append(scalar_item(key, "wg_profile.constant", entry["constant"], f"{where}.constant",
+                                             [col["wg_profile_const"]]))
+                harmonics = entry.get("harmonics", []) or []
+                if not isinstance(harmonics, list):
+                    raise ConfigError(f"{where}.harmonics={harmonics!r}: must be a list of tables")
+                for k, h in enumerate(harmonics):
+                    hw = f"{where}.harmonics[{k}]"
+                    check_keys(h, ("order", "tolerance", "distribution"), hw)
+                    o = h["order"]
+                    items.append(ToleranceItem(key, f"wg_profile.harmonics[{k}]", _distribution(h, hw), True,
+                                               _tolerance_value(h, hw),
+                                               np.array([[col[f"wg_profile_cos[{o}]"], col[f"wg_profile_sin[{o}]"]]])))
+            else:
+                if "form" in entry:
+                    items.append(scalar_item(key, "ring_profile.form", entry["form"], f"{where}.form", [col["ring_form"]]))
+                if "radial" in entry:
+                    items.append(scalar_item(key, "ring_profile.radial", entry["radial"], f"{where}.radial",
+                                             [col[f"ring_radial[{k}]"] for k in range(zk)]))
+                if "pitch" in entry:
+                    items.append(scalar_item(key, "ring_profile.pitch", entry["pitch"], f"{where}.pitch",
+                                             [col[f"ring_pitch[{k}]"] for k in range(zk)]))
+    return ToleranceSpec(tuple(items), len(names), wg_orders, costs)
+
+
+# --- the fast linear evaluator -------------------------------------------------------------------
+@dataclass(frozen=True)
+class LinearTE:
+    """The drive's TE metrics as matrix products over standardised draws (one design, grid, model).
+
+    Build with :func:`linear_te`; :meth:`scaled` folds the per-parameter tolerances into the
+    matrices; :meth:`metrics` evaluates a block of assemblies.
+    """
+
+    combine: str
+    n_params: int
+    n_phi: int  # points of the grid (order amplitudes are normalised by it)
+    orders: tuple
+    valid: np.ndarray  # (n_phi,) points entering the metrics
+    main_T: np.ndarray  # loaded: (K, n_valid); rigid: (K, n_valid * D) driving-tooth columns
+    linear_T: np.ndarray  # loaded: (K, 1 + 2 n_orders) mean, cos and sin projections
+    gram: np.ndarray  # loaded: (K, r) factor F of the Gram matrix C^T C / n_valid = F F^T: mean square = |z F|^2
+    basis: np.ndarray  # rigid: (n_valid, 2 n_orders) cos/sin of k eta (times 2/n_phi)
+    n_drive: int = 1  # rigid: driving-tooth columns per angle (padded)
+    ret_T: np.ndarray | None = None  # rigid: (K, n_jam_points * R) returning-tooth columns
+    n_ret: int = 0
+    jam_points: np.ndarray | None = None  # rigid: indices into the valid points having returning teeth
+
+    def scaled(self, scale, rows=None) -> "LinearTE":
+        """The evaluator for draws at unit tolerance: parameter rows ``rows`` (default all), each
+        multiplied by its tolerance ``scale`` [mm]."""
+        rows = np.arange(self.n_params) if rows is None else np.asarray(rows, dtype=int)
+        s = np.asarray(scale, dtype=float)[:, None]
+        kw = dict(main_T=np.ascontiguousarray(self.main_T[rows] * s), n_params=rows.size)
+        if self.combine == "loaded":
+            kw.update(linear_T=np.ascontiguousarray(self.linear_T[rows] * s),
+                      gram=np.ascontiguousarray(self.gram[rows] * s))
+        elif self.ret_T is not None:
+            kw.update(ret_T=np.ascontiguousarray(self.ret_T[rows] * s))
+        return replace(self, **kw)
+
+    def metrics(self, z: np.ndarray) -> dict:
+        """Metrics [rad] of assemblies ``z`` (n, K) (parameter vectors, in mm if not :meth:`scaled`).
+
+        The big product is taken in row blocks of :attr:`block_rows` into one reused buffer, so
+        the reductions read it from cache and memory does not grow with ``n``.
+        """
+        n = z.shape[0]
+        no = len(self.orders)
+        rows = self.block_rows
+        buf = np.empty((min(rows, n), self.main_T.shape[1]))
+        hi, lo = np.empty(n), np.empty(n)
+        if self.combine == "loaded":
+            for a in range(0, n, rows):
+                b = min(a + rows, n)
+                te = buf[: b - a]
+                np.matmul(z[a:b], self.main_T, out=te)  # the one big product
+                te.max(axis=1, out=hi[a:b])
+                te.min(axis=1, out=lo[a:b])
+            lin = z @ self.linear_T
+            w = z @ self.gram
+            ms = (w * w).sum(axis=1)
+            mean = lin[:, 0]
+            c, s = lin[:, 1 : 1 + no], lin[:, 1 + no :]
+            jam = None
+        else:
+            mean, ms = np.empty(n), np.empty(n)
+            c, s = np.empty((n, no)), np.empty((n, no))
+            jam = np.zeros(n, dtype=bool)
+            for a in range(0, n, rows):
+                b = min(a + rows, n)
+                per = buf[: b - a]
+                np.matmul(z[a:b], self.main_T, out=per)
+                te = per.reshape(b - a, -1, self.n_drive).max(axis=2)  # most advanced driving tooth
+                te.max(axis=1, out=hi[a:b])
+                te.min(axis=1, out=lo[a:b])
+                mean[a:b] = te.mean(axis=1)
+                ms[a:b] = np.einsum("ij,ij->i", te, te) / te.shape[1]
+                proj = te @ self.basis
+                c[a:b], s[a:b] = proj[:, :no], proj[:, no:]
+                if self.ret_T is not None:
+                    limit = (z[a:b] @ self.ret_T).reshape(b - a, -1, self.n_ret).min(axis=2)
+                    jam[a:b] = (te[:, self.jam_points] > limit + JAM_TOL_RAD).any(axis=1)
+        return {
+            "peak_to_peak": hi - lo,
+            "max_abs": np.maximum(hi, -lo),
+            "rms": np.sqrt(np.maximum(ms, 0.0)),
+            "mean": mean,
+            "orders": np.hypot(c, s),
+            "jam": jam,
+        }
+
+    @property
+    def block_rows(self) -> int:
+        """Rows per product block: the buffer stays near :data:`PRODUCT_BLOCK_MIB` (cache-sized)."""
+        per_row = 8 * (self.main_T.shape[1] + (0 if self.ret_T is None else self.ret_T.shape[1]))
+        return int(max(16, min(4096, PRODUCT_BLOCK_MIB * 2**20 // per_row)))
+
+
+def default_orders(design) -> tuple:
+    """Order 1 (eccentricities: once per ring revolution) and ``Zk`` (one peak per ring tooth space)."""
+    return (1, design.ring_teeth)
+
+
+def _grid(design, wg_angle, step_deg):
+    if wg_angle is None:
+        return ring_revolution(design, step_deg), True
+    phi = np.atleast_1d(np.asarray(wg_angle, dtype=float))
+    if phi.ndim != 1 or phi.size < 1 or not np.all(np.isfinite(phi)):
+        raise ConfigError("wg_angle: must be a non-empty 1-D array of finite angles [rad]")
+    return phi, False
+
+
+def _check_orders(orders, n_phi):
+    out = []
+    for o in orders:
+        if isinstance(o, bool) or not isinstance(o, (int, np.integer)) or o < 1 or o > n_phi // 2:
+            raise ConfigError(f"orders: {o!r} is not an integer in [1, {n_phi // 2}] (per ring revolution, "
+                              f"below the grid's Nyquist order)")
+        out.append(int(o))
+    return tuple(out)
+
+
+def linear_te(design, wg_angle=None, *, model: str = "linear", combine: str = "loaded", orders=None,
+              wg_orders=(), step_deg: float = DEFAULT_STEP_DEG) -> LinearTE:
+    """Precompute the matrices of the fast Monte Carlo for one design and angle grid.
+
+    Parameters
+    ----------
+    design : Design
+    wg_angle : array_like, optional
+        WG angles [rad]; default one ring revolution at ``step_deg`` [deg]. Order amplitudes
+        are only computed on the default grid (they need a whole revolution, evenly sampled).
+    model : {"linear", "paper"}
+        A first-order model (MODEL.md sect. 6); ``exact`` is not linear, see :func:`monte_carlo`.
+    combine : {"loaded", "rigid"}
+    orders : sequence of int, optional
+        Orders per ring revolution whose amplitudes are reported (default :func:`default_orders`).
+    wg_orders : sequence of int
+        WG profile harmonic orders in the parameter vector.
+    """
+    _choice("model", model, ("paper", "linear"))
+    _choice("combine", combine, MC_COMBINES)
+    phi, full_rev = _grid(design, wg_angle, step_deg)
+    n_phi = phi.size
+    if orders is None:
+        orders = default_orders(design) if full_rev else ()
+    elif not full_rev and len(orders):
+        raise ConfigError("orders: amplitudes need the default grid (one ring revolution); pass wg_angle=None")
+    orders = _check_orders(orders, n_phi)
+    eta = phi / design.signed_ratio
+    no = len(orders)
+    if combine == "loaded":
+        inf = influence_matrix(design, phi, model=model, combine="loaded", wg_orders=tuple(wg_orders))
+        valid = inf.valid
+        if not valid.any():
+            raise ConfigError("wg_angle: no point of the grid has a driving tooth")
+        cm = inf.coeffs[valid]  # (n_valid, K)
+        ev = eta[valid]
+        cos_b = np.cos(np.outer(ev, orders)) * (2.0 / n_phi)
+        sin_b = np.sin(np.outer(ev, orders)) * (2.0 / n_phi)
+        linear = np.concatenate([cm.mean(axis=0)[:, None], cm.T @ cos_b, cm.T @ sin_b], axis=1)
+        # mean square over the grid as |z F|^2 with F F^T = C^T C / n (F from the thin SVD of C)
+        _, sv, vt = np.linalg.svd(cm, full_matrices=False)
+        factor = vt.T * (sv / math.sqrt(cm.shape[0]))
+        return LinearTE("loaded", cm.shape[1], n_phi, orders, valid, np.ascontiguousarray(cm.T), linear,
+                        np.ascontiguousarray(factor), np.zeros((0, 2 * no)))
+    coeffs = first_order_coefficients(design, phi, None, model)
+    per = coeffs.matrix(design, tuple(wg_orders))  # (n_phi, n_teeth, K)
+    driving = coeffs.valid & coeffs.state.lift
+    returning = coeffs.valid & ~coeffs.state.lift
+    valid = driving.any(axis=1)
+    if not valid.any():
+        raise ConfigError("wg_angle: no point of the grid has a driving tooth")
+    pts = np.flatnonzero(valid)
+    drive_idx = _padded_indices(driving[pts])
+    main = per[pts[:, None], drive_idx]  # (n_valid, D, K)
+    k = per.shape[2]
+    main_T = np.ascontiguousarray(main.reshape(-1, k).T)
+    ev = eta[pts]
+    basis = np.concatenate([np.cos(np.outer(ev, orders)), np.sin(np.outer(ev, orders))], axis=1) * (2.0 / n_phi)
+    has_ret = returning[pts].any(axis=1)
+    ret_T, n_ret, jam_points = None, 0, None
+    if has_ret.any():
+        jam_points = np.flatnonzero(has_ret)
+        ret_idx = _padded_indices(returning[pts[jam_points]])
+        ret = per[pts[jam_points][:, None], ret_idx]
+        ret_T, n_ret = np.ascontiguousarray(ret.reshape(-1, k).T), ret_idx.shape[1]
+    return LinearTE("rigid", k, n_phi, orders, valid, main_T, np.zeros((k, 0)), np.zeros((k, k)), basis,
+                    drive_idx.shape[1], ret_T, n_ret, jam_points)
+
+
+def _padded_indices(mask):
+    """Per row, the column indices where ``mask`` is True, padded by repeating the first one.
+
+    Repeating a tooth changes neither a maximum nor a minimum over teeth.
+    """
+    width = int(mask.sum(axis=1).max())
+    order = np.argsort(~mask, axis=1, kind="stable")[:, :width]
+    count = mask.sum(axis=1)
+    pad = np.arange(width)[None, :] >= count[:, None]
+    return np.where(pad, order[:, :1], order)
+
+
+def _choice(name, value, choices):
+    if value not in choices:
+        raise ConfigError(f"{name}={value!r}: choose one of {', '.join(choices)}")
+
+
+# --- random streams and chunks -----------------------------------------------------------------
+def block_rng(seed: int, block: int) -> np.random.Generator:
+    """The PCG64 stream of block ``block``: child ``block`` of ``SeedSequence(seed)``."""
+    return np.random.Generator(np.random.PCG64(np.random.SeedSequence(seed, spawn_key=(block,))))
+
+
+def draw_assemblies(spec: ToleranceSpec, seed: int, start: int, stop: int, *, layout: str = "params") -> np.ndarray:
+    """Standardised draws of assemblies ``start .. stop-1`` (unit tolerance: times :meth:`ToleranceSpec.scale`).
+
+    ``start`` is a multiple of :data:`BLOCK`. Every block is drawn whole and cut, so assembly ``i``
+    is the same whatever the chunking and the sample count. ``layout="params"`` gives
+    ``(n, n_params)`` in parameter order, ``"draws"`` the columns of :meth:`ToleranceSpec.draw_standard`.
+    """
+    if start % BLOCK:
+        raise ValueError(f"start={start}: must be a multiple of BLOCK={BLOCK}")
+    cols = spec.draw_columns
+    z = np.empty((stop - start, cols.size))
+    tmp = np.empty((BLOCK, cols.size))
+    for b in range(start // BLOCK, -(-stop // BLOCK)):
+        a = b * BLOCK - start
+        n = min(BLOCK, stop - b * BLOCK)
+        if n == BLOCK:
+            spec.draw_standard(block_rng(seed, b), BLOCK, out=z[a : a + BLOCK])
+        else:  # the last, partial block: drawn whole and cut (assembly i never depends on the count)
+            z[a : a + n] = spec.draw_standard(block_rng(seed, b), BLOCK, out=tmp)[:n]
+    if layout == "draws":
+        return z
+    out = np.zeros((stop - start, spec.n_params))
+    out[:, cols] = z
+    return out
+
+
+def chunk_size(evaluator: LinearTE, chunk_mib: float = DEFAULT_CHUNK_MIB) -> int:
+    """Assemblies per chunk: a whole number of blocks whose arrays fit ``chunk_mib`` [MiB].
+
+    A chunk holds its draws, the small products and the metrics (``~8 (3 K + 2 n_orders + 16)``
+    bytes per assembly); the big product runs through a fixed buffer (:attr:`LinearTE.block_rows`).
+    """
+    if isinstance(chunk_mib, bool) or not isinstance(chunk_mib, (int, float)) or not np.isfinite(chunk_mib) \
+            or chunk_mib <= 0:
+        raise ConfigError(f"chunk_mib={chunk_mib!r}: must be a positive number of MiB")
+    per_assembly = 8 * (3 * evaluator.n_params + 2 * len(evaluator.orders) + 16)
+    blocks = int(chunk_mib * 2**20 // (per_assembly * BLOCK))
+    return BLOCK * max(1, min(blocks, MAX_CHUNK // BLOCK))
+
+
+def evaluate_chunk(evaluator: LinearTE, spec: ToleranceSpec, seed: int, start: int, stop: int) -> dict:
+    """Metrics of assemblies ``start .. stop-1``; ``evaluator`` from :func:`fast_evaluator`."""
+    return evaluator.metrics(draw_assemblies(spec, seed, start, stop, layout="draws"))
+
+
+def fast_evaluator(base: LinearTE, spec: ToleranceSpec) -> LinearTE:
+    """``base`` scaled by the tolerances and permuted to the draw layout of ``spec``."""
+    cols = spec.draw_columns
+    return base.scaled(spec.scale()[cols], rows=cols)
+
+
+def _concat(parts):
+    out = {}
+    for key in parts[0]:
+        if parts[0][key] is None:
+            out[key] = None
+        else:
+            out[key] = np.concatenate([p[key] for p in parts], axis=0)
+    return out
+
+
+# --- results and statistics ------------------------------------------------------------------------
+METRICS = ("peak_to_peak", "max_abs", "rms", "mean")
+
+
+@dataclass
+class ToleranceResult:
+    """Metrics of every simulated assembly [rad] and the settings that produced them.
+
+    Attributes
+    ----------
+    peak_to_peak, max_abs, rms, mean : ndarray (samples,) [rad]
+    orders : tuple of int; order_amplitude : ndarray (samples, n_orders) [rad]
+    jam : ndarray of bool (samples,) or None: ``rigid`` only, an assembly jams at some angle.
+    """
+
+    model: str
+    combine: str
+    samples: int
+    seed: int
+    orders: tuple
+    peak_to_peak: np.ndarray
+    max_abs: np.ndarray
+    rms: np.ndarray
+    mean: np.ndarray
+    order_amplitude: np.ndarray
+    jam: np.ndarray | None
+    spec: ToleranceSpec
+    info: dict = field(default_factory=dict)
+
+    def metric(self, name: str) -> np.ndarray:
+        _choice("metric", name, METRICS)
+        return getattr(self, name)
+
+    def yield_at(self, spec_rad: float, confidence: float = 0.95) -> dict:
+        """``P(peak_to_peak <= spec)`` with a Wilson interval; see :func:`yield_estimate`."""
+        return yield_estimate(self.peak_to_peak, spec_rad, confidence)
+
+    def summary(self, spec_rad: float | None = None, confidence: float = 0.95) -> dict:
+        """Statistics in degrees: ``{"samples", "peak_to_peak_deg": {...}, "max_abs_deg": {...}, ...}``."""
+        out = {"samples": self.samples, "seed": self.seed, "model": self.model, "combine": self.combine}
+        for name in METRICS:
+            out[f"{name}_deg"] = distribution_summary(np.degrees(self.metric(name)), confidence)
+        out["orders_deg"] = {str(o): distribution_summary(np.degrees(self.order_amplitude[:, k]), confidence)
+                             for k, o in enumerate(self.orders)}
+        if self.jam is not None:
+            out["jam_fraction"] = float(self.jam.mean())
+        if spec_rad is not None:
+            y = self.yield_at(spec_rad, confidence)
+            out["spec_arcsec"] = math.degrees(spec_rad) * 3600.0
+            out["yield"] = y["yield"]
+            out["yield_ci"] = y["ci"]
+        out.update({k: v for k, v in self.info.items() if k in ("exact_check",)})
+        return out
+
+    def write_csv(self, path) -> None:
+        """One row per assembly: index and every metric in arc-seconds."""
+        to_as = 180.0 / math.pi * 3600.0
+        with open(path, "w", newline="") as fh:
+            w = csv.writer(fh)
+            head = ["assembly"] + [f"{m}_arcsec" for m in METRICS] + [f"order_{o}_arcsec" for o in self.orders]
+            if self.jam is not None:
+                head.append("jam")
+            w.writerow(head)
+            for i in range(self.samples):
+                row = [i] + [f"{self.metric(m)[i] * to_as:.6g}" for m in METRICS]
+                row += [f"{self.order_amplitude[i, k] * to_as:.6g}" for k in range(len(self.orders))]
+                if self.jam is not None:
+                    row.append(int(self.jam[i]))
+                w.writerow(row)
+
+
+def quantile_ci(values, q: float, confidence: float = 0.95) -> tuple[float, float]:
+    """Bootstrap percentile interval of the ``q``-quantile, computed exactly (infinitely many resamples).
+
+    In a bootstrap resample of size ``N`` the number of values at or below the ``j``-th order
+    statistic ``x_(j)`` is Binomial(``N``, ``j/N``); the resample's ``q``-quantile (inverted-CDF
+    definition) is at or below ``x_(j)`` exactly when that count reaches ``ceil(q N)``. So the
+    bootstrap distribution of the quantile is known in closed form and its ``alpha/2`` and
+    ``1 - alpha/2`` points are order statistics: the same interval as the resampling percentile
+    bootstrap, without its resampling noise and in ``O(N log N)`` for any ``N``.
+    """
+    x = np.sort(np.asarray(values, dtype=float))
+    n = x.size
+    if n == 0:
+        return (float("nan"), float("nan"))
+    alpha = 1.0 - confidence
+    k = max(1, math.ceil(q * n - 1e-12))
+    half = int(10 * math.sqrt(n * q * (1 - q)) + 10)
+    j = np.arange(max(1, k - half), min(n, k + half) + 1)
+    cdf = stats.binom.sf(k - 1, n, j / n)  # P(quantile* <= x_(j))
+    lo = j[np.searchsorted(cdf, alpha / 2.0)] if cdf[-1] >= alpha / 2 else n
+    hi_pos = np.searchsorted(cdf, 1.0 - alpha / 2.0)
+    hi = j[hi_pos] if hi_pos < j.size else n
+    return float(x[lo - 1]), float(x[hi - 1])
+
+
+def distribution_summary(values, confidence: float = 0.95) -> dict:
+    """Mean, std and the 50/95/99 % points of a sample, with confidence intervals.
+
+    The mean's interval is the normal one (``z sigma / sqrt N``); the percentiles' intervals are
+    the exact bootstrap intervals of :func:`quantile_ci`.
+    """
+    _check_confidence(confidence)
+    v = np.asarray(values, dtype=float)
+    n = v.size
+    mean = float(v.mean())
+    std = float(v.std(ddof=1)) if n > 1 else 0.0
+    z = stats.norm.ppf(0.5 + confidence / 2.0)
+    out = {"mean": mean, "std": std, "mean_ci": [mean - z * std / math.sqrt(n), mean + z * std / math.sqrt(n)]}
+    for q, name in ((0.50, "p50"), (0.95, "p95"), (0.99, "p99")):
+        out[name] = float(np.quantile(v, q))
+        out[f"{name}_ci"] = list(quantile_ci(v, q, confidence))
+    return out
+
+
+def yield_estimate(peak_to_peak, spec_rad: float, confidence: float = 0.95) -> dict:
+    """Fraction of assemblies with peak-to-peak TE <= ``spec_rad`` [rad], with a Wilson score interval."""
+    spec_rad = require_number(spec_rad, "spec", unit="rad", allow_negative=False)
+    if spec_rad <= 0:
+        raise ConfigError(f"spec={spec_rad:g}: the peak-to-peak TE budget must be positive")
+    _check_confidence(confidence)
+    v = np.asarray(peak_to_peak)
+    n = v.size
+    p = float(np.count_nonzero(v <= spec_rad)) / n
+    z = stats.norm.ppf(0.5 + confidence / 2.0)
+    den = 1.0 + z * z / n
+    mid = (p + z * z / (2 * n)) / den
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
+    return {"yield": p, "ci": [max(0.0, mid - half), min(1.0, mid + half)], "samples": n}
+
+
+def _check_confidence(confidence):
+    if isinstance(confidence, bool) or not isinstance(confidence, (int, float)) or not 0.0 < confidence < 1.0:
+        raise ConfigError(f"confidence={confidence!r}: must lie strictly between 0 and 1")
+
+
+def _check_samples(samples, name="samples"):
+    if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 1:
+        raise ConfigError(f"{name}={samples!r}: must be an integer >= 1")
+    return int(samples)
+
+
+def _check_seed(seed):
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ConfigError(f"seed={seed!r}: must be an integer >= 0")
+    return int(seed)
+
+
+# --- direct (per-assembly) evaluation --------------------------------------------------------------
+def te_metrics(te, valid, ring_angle, orders, n_phi=None) -> dict:
+    """Metrics [rad] of one assembly's TE curve (the reference the fast path is tested against).
+
+    Order amplitudes use the FFT of the whole grid (TE 0 where invalid), so they need the
+    default grid of one ring revolution.
+    """
+    te = np.asarray(te, dtype=float)
+    v = te[valid]
+    out = {"peak_to_peak": float(v.max() - v.min()), "max_abs": float(np.abs(v).max()),
+           "rms": float(np.sqrt(np.mean(v**2))), "mean": float(v.mean())}
+    if orders:
+        spec = np.fft.fft(np.where(valid, te, 0.0))
+        out["orders"] = np.array([2.0 * abs(spec[o]) / te.size for o in orders])
+    else:
+        out["orders"] = np.zeros(0)
+    return out
+
+
+def direct_metrics(design, spec: ToleranceSpec, params, *, model="linear", combine="loaded", wg_angle=None,
+                   step_deg=DEFAULT_STEP_DEG, orders=None) -> dict:
+    """Metrics of one assembly by the full model (:func:`swingdrive.te.api.transmission_error`).
+
+    ``params`` is the assembly's parameter vector [mm] (draws times :meth:`ToleranceSpec.scale`).
+    This is the slow path: used for ``model="exact"`` and to check the fast one.
+    """
+    phi, full_rev = _grid(design, wg_angle, step_deg)
+    if orders is None:
+        orders = default_orders(design) if full_rev else ()
+    errors = ErrorSet.from_vector(design, params, spec.wg_orders)
+    res = transmission_error(design, errors, phi, model=model, combine=combine)
+    out = te_metrics(res.te, res.valid, res.ring_angle, tuple(orders))
+    out["jam"] = bool(res.jam.any()) if combine == "rigid" else None
+    return out
+
+
+# --- the Monte Carlo ---------------------------------------------------------------------------
+def monte_carlo(design, tolerances: ToleranceSpec | dict | None = None, *, samples: int = DEFAULT_SAMPLES,
+                seed: int = 0, model: str = "linear", combine: str = "loaded", wg_angle=None,
+                step_deg: float = DEFAULT_STEP_DEG, orders=None, chunk_mib: float = DEFAULT_CHUNK_MIB,
+                progress: bool = False, scheduler=None, exact_check: int = 0) -> ToleranceResult:
+    """Distribution of TE metrics over ``samples`` assemblies built to ``tolerances``.
+
+    Parameters
+    ----------
+    design : Design
+    tolerances : ToleranceSpec or dict, optional
+        A parsed spec or a raw ``[tolerances]`` table (default: the paper's 0.006 mm each).
+    samples : int
+        Number of assemblies (>= 1).
+    seed : int
+        Seed of the random streams (>= 0); equal seeds give equal assemblies.
+    model : {"linear", "paper", "exact"}
+        ``exact`` evaluates every assembly with the Newton solver: slow, for small samples.
+    combine : {"loaded", "rigid"}
+    wg_angle : array_like, optional
+        WG angles [rad]; default one ring revolution at ``step_deg`` [deg].
+    orders : sequence of int, optional
+        Orders per ring revolution to report (default 1 and ``Zk``).
+    chunk_mib : float
+        Memory budget of one chunk's working arrays [MiB].
+    progress : bool
+        tqdm progress bar on stderr.
+    scheduler : None, str or distributed.Client
+        ``None`` runs in this process; an address or a client sends the chunks to a
+        dask.distributed cluster (:mod:`swingdrive.analysis.distributed`). Same numbers either way.
+    exact_check : int
+        Re-evaluate the first ``exact_check`` assemblies with ``model="exact"`` and store the
+        comparison in ``info["exact_check"]`` (first-order models only).
+    """
+    samples = _check_samples(samples)
+    seed = _check_seed(seed)
+    _choice("model", model, MODES)
+    _choice("combine", combine, MC_COMBINES)
+    exact_check = _check_samples(exact_check, "exact_check") if exact_check else 0
+    spec = tolerances if isinstance(tolerances, ToleranceSpec) else tolerances_from_table(tolerances, design)
+    phi, full_rev = _grid(design, wg_angle, step_deg)
+    if model == "exact":
+        return _monte_carlo_direct(design, spec, samples, seed, model, combine, phi if not full_rev else None,
+                                   step_deg, orders, progress)
+    evaluator = fast_evaluator(linear_te(design, None if full_rev else phi, model=model, combine=combine,
+                                         orders=orders, wg_orders=spec.wg_orders, step_deg=step_deg), spec)
+    size = chunk_size(evaluator, chunk_mib)
+    bounds = [(s, min(s + size, samples)) for s in range(0, samples, size)]
+    from swingdrive.analysis.distributed import map_chunks
+
+    no = len(evaluator.orders)
+    m = {k: np.empty(samples) for k in METRICS}
+    m["orders"] = np.empty((samples, no))
+    m["jam"] = np.empty(samples, dtype=bool) if combine == "rigid" else None
+
+    def store(k, part):  # fill the result arrays as chunks arrive: results are never held twice
+        a, b = bounds[k]
+        for key, arr in m.items():
+            if arr is not None:
+                arr[a:b] = part[key]
+
+    map_chunks(evaluator, spec, seed, bounds, scheduler=scheduler, progress=progress, on_result=store)
+    info = {"chunk_size": size, "chunks": len(bounds), "step_deg": step_deg if full_rev else None}
+    result = ToleranceResult(model, combine, samples, seed, evaluator.orders, m["peak_to_peak"], m["max_abs"],
+                             m["rms"], m["mean"], m["orders"], m["jam"], spec, info)
+    if exact_check:
+        result.info["exact_check"] = exact_comparison(design, spec, result, exact_check,
+                                                      wg_angle=None if full_rev else phi, step_deg=step_deg)
+    return result
+
+
+def _progress_bar(total, enabled, desc):
+    from tqdm import tqdm
+
+    return tqdm(total=total, disable=not enabled, file=sys.stderr, unit="asm", desc=desc, leave=False)
+
+
+def _monte_carlo_direct(design, spec, samples, seed, model, combine, wg_angle, step_deg, orders, progress):
+    scale = spec.scale()
+    z = draw_assemblies(spec, seed, 0, samples) * scale
+    rows = []
+    with _progress_bar(samples, progress, f"{model} TE") as bar:
+        for i in range(samples):
+            rows.append(direct_metrics(design, spec, z[i], model=model, combine=combine, wg_angle=wg_angle,
+                                       step_deg=step_deg, orders=orders))
+            bar.update(1)
+    orders = tuple(orders) if orders is not None else (default_orders(design) if wg_angle is None else ())
+    get = lambda k: np.array([r[k] for r in rows])  # noqa: E731
+    jam = get("jam").astype(bool) if combine == "rigid" else None
+    return ToleranceResult(model, combine, samples, seed, orders, get("peak_to_peak"), get("max_abs"), get("rms"),
+                           get("mean"), np.stack([r["orders"] for r in rows]), jam, spec, {"step_deg": step_deg})
+
+
+def exact_comparison(design, spec, result: ToleranceResult, count: int, *, wg_angle=None,
+                     step_deg=DEFAULT_STEP_DEG) -> dict:
+    """Evaluate the first ``count`` assemblies of ``result`` with the exact model and compare.
+
+    Returns the exact and fast peak-to-peak values [rad] and the largest differences, absolute
+    [rad] and relative to the fast peak-to-peak. The first-order models differ from the exact one
+    by terms of second order in the errors (MODEL.md sect. 6), so for micrometre tolerances the
+    relative difference should be of the order of the tolerance over the drive's dimensions.
+    """
+    count = min(_check_samples(count, "exact_check"), result.samples)
+    z = draw_assemblies(spec, result.seed, 0, count) * spec.scale()
+    exact = [direct_metrics(design, spec, z[i], model="exact", combine=result.combine, wg_angle=wg_angle,
+                            step_deg=step_deg, orders=()) for i in range(count)]
+    ex_p2p = np.array([e["peak_to_peak"] for e in exact])
+    ex_max = np.array([e["max_abs"] for e in exact])
+    fast_p2p, fast_max = result.peak_to_peak[:count], result.max_abs[:count]
+    d = np.abs(ex_p2p - fast_p2p)
+    return {
+        "samples": count,
+        "model": result.model,
+        "exact_peak_to_peak_rad": ex_p2p,
+        "fast_peak_to_peak_rad": fast_p2p,
+        "max_abs_diff_peak_to_peak_deg": float(np.degrees(d.max())),
+        "max_rel_diff_peak_to_peak": float((d / fast_p2p).max()),
+        "max_abs_diff_max_abs_deg": float(np.degrees(np.abs(ex_max - fast_max).max())),
+    }

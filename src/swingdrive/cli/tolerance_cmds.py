@@ -1,0 +1,240 @@
+"""CLI: ``tolerance`` (Monte Carlo of TE over built drives), ``sensitivity`` (OAT, Sobol), ``allocate``."""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from swingdrive.cli.common import add_config_argument, print_json, print_table
+from swingdrive.config import load_config
+from swingdrive.exceptions import ConfigError
+
+ARCSEC = math.pi / 180.0 / 3600.0  # [rad] per arc-second
+
+
+def _out_path(text: str, name: str) -> Path:
+    path = Path(text)
+    if path.is_dir():
+        raise ConfigError(f"{name}={text!r}: is a directory, expected a file path")
+    if not path.parent.exists():
+        raise ConfigError(f"{name}={text!r}: the folder {str(path.parent)!r} does not exist")
+    return path
+
+
+def _spec_rad(value, name="--spec-arcsec"):
+    if value is None:
+        return None
+    if not math.isfinite(value) or value <= 0:
+        raise ConfigError(f"{name}={value:g}: the peak-to-peak TE budget must be a positive number of arc-seconds")
+    return value * ARCSEC
+
+
+def _orders(text):
+    if text is None:
+        return None
+    if text.strip().lower() in ("", "none"):
+        return ()
+    try:
+        return tuple(int(v) for v in text.split(",") if v.strip())
+    except ValueError:
+        raise ConfigError(f"--orders={text!r}: must be comma-separated positive integers (orders per ring revolution)") from None
+
+
+def _progress(args):
+    return not args.quiet and sys.stderr.isatty()
+
+
+def _tolerance_spec(cfg):
+    from swingdrive.analysis.tolerance import tolerances_from_table
+
+    return tolerances_from_table(cfg.tolerances, cfg.design)
+
+
+def _save(fig, path):
+    import matplotlib.pyplot as plt
+
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def cmd_tolerance(args) -> int:
+    from swingdrive.analysis.tolerance import monte_carlo
+
+    cfg = load_config(args.config)
+    spec = _tolerance_spec(cfg)
+    spec_rad = _spec_rad(args.spec_arcsec)
+    csv_path = _out_path(args.csv, "--csv") if args.csv else None
+    plot_path = _out_path(args.plot, "--plot") if args.plot else None
+    if args.exact_check and args.model == "exact":
+        raise ConfigError("--exact-check: compares a first-order model with the exact one; use --model linear or paper")
+    res = monte_carlo(cfg.design, spec, samples=args.samples, seed=args.seed, model=args.model, combine=args.combine,
+                      step_deg=args.step_deg, orders=_orders(args.orders), progress=_progress(args),
+                      scheduler=args.scheduler, exact_check=args.exact_check)
+    summary = res.summary(spec_rad)
+    if csv_path:
+        res.write_csv(csv_path)
+    if plot_path:
+        from swingdrive.plot.tolerance_plots import plot_tolerance_distribution
+
+        _save(plot_tolerance_distribution(res, spec_rad), plot_path)
+    if args.json:
+        if "exact_check" in summary:
+            ex = dict(summary["exact_check"])
+            ex.pop("exact_peak_to_peak_rad"), ex.pop("fast_peak_to_peak_rad")
+            summary["exact_check"] = ex
+        print_json(summary)
+        return 0
+    print(f"tolerance Monte Carlo: {res.samples} assemblies, model {res.model}, combine {res.combine}, seed {res.seed}")
+    rows = []
+    for key, label in (("peak_to_peak_deg", "peak-to-peak"), ("max_abs_deg", "max |TE|"), ("rms_deg", "RMS")):
+        s = summary[key]
+        rows.append([label] + [f"{s[k] * 3600:.3f}" for k in ("mean", "std", "p50", "p95", "p99")]
+                    + [f"[{s['p99_ci'][0] * 3600:.3f}, {s['p99_ci'][1] * 3600:.3f}]"])
+    for o, s in summary["orders_deg"].items():
+        rows.append([f"order {o} ampl."] + [f"{s[k] * 3600:.3f}" for k in ("mean", "std", "p50", "p95", "p99")]
+                    + [f"[{s['p99_ci'][0] * 3600:.3f}, {s['p99_ci'][1] * 3600:.3f}]"])
+    print_table(rows, ["TE [arcsec]", "mean", "std", "p50", "p95", "p99", "p99 95% CI"])
+    if "jam_fraction" in summary:
+        print(f"assemblies that jam somewhere (rigid): {100 * summary['jam_fraction']:.2f} %")
+    if spec_rad is not None:
+        lo, hi = summary["yield_ci"]
+        print(f"yield P(peak-to-peak <= {args.spec_arcsec:g}\"): {100 * summary['yield']:.2f} % "
+              f"(95 % CI {100 * lo:.2f} .. {100 * hi:.2f} %)")
+    if "exact_check" in summary:
+        ex = summary["exact_check"]
+        print(f"exact model on the first {ex['samples']} assemblies: peak-to-peak differs by at most "
+              f"{ex['max_abs_diff_peak_to_peak_deg'] * 3600:.4f}\" ({100 * ex['max_rel_diff_peak_to_peak']:.3f} %)")
+    for f, what in ((csv_path, "per-assembly metrics"), (plot_path, "plot")):
+        if f:
+            print(f"{what} written to {f}")
+    return 0
+
+
+def cmd_sensitivity(args) -> int:
+    cfg = load_config(args.config)
+    plot_path = _out_path(args.plot, "--plot") if args.plot else None
+    if args.method == "oat":
+        from swingdrive.analysis.sensitivity import one_at_a_time
+        from swingdrive.te import errors_from_table
+
+        errors = None
+        if cfg.errors:
+            errors = errors_from_table(cfg.errors, cfg.design, base_dir=cfg.path.parent if cfg.path else None)
+        res = one_at_a_time(cfg.design, errors, model=args.model or "paper", combine=args.combine or "single",
+                            step_deg=args.step_deg)
+        if plot_path:
+            from swingdrive.plot.tolerance_plots import plot_oat
+
+            _save(plot_oat(res), plot_path)
+        if args.json:
+            print_json(res.to_dict())
+            return 0
+        print(f"one error type at a time ({'[errors] of the config' if errors else 'the paper conditions, 0.006 mm, pi/3'}), "
+              f"model {res.model}, combine {res.combine}")
+        print_table([[k + 1, g, f"{math.degrees(m):.5f}", f"{math.degrees(p):.5f}"]
+                     for k, (g, m, p) in enumerate(zip(res.groups, res.max_abs, res.peak_to_peak))],
+                    ["rank", "error group", "max |TE| [deg]", "peak-to-peak [deg]"])
+    else:
+        from swingdrive.analysis.sensitivity import sobol_indices
+
+        model = args.model or "linear"
+        if model == "exact":
+            raise ConfigError("--model exact: Sobol indices need a first-order model (linear or paper)")
+        combine = args.combine or "loaded"
+        if combine == "single":
+            raise ConfigError("--combine single: Sobol indices are over a whole drive; use loaded or rigid")
+        res = sobol_indices(cfg.design, _tolerance_spec(cfg), samples=args.samples, seed=args.seed, model=model,
+                            combine=combine, metric=args.metric, step_deg=args.step_deg)
+        if plot_path:
+            from swingdrive.plot.tolerance_plots import plot_sobol
+
+            _save(plot_sobol(res), plot_path)
+        if args.json:
+            print_json(res.to_dict())
+            return 0
+        print(f"Sobol indices of TE {res.metric} over the error groups: N = {res.samples} ({res.evaluations} runs), "
+              f"model {res.model}, combine {res.combine}, {int(res.confidence * 100)} % intervals")
+        order = np.argsort(-res.ST)
+        print_table([[res.groups[k], f"{res.S1[k]:.3f} +- {res.S1_conf[k]:.3f}", f"{res.ST[k]:.3f} +- {res.ST_conf[k]:.3f}"]
+                     for k in order], ["error group", "S1 (first order)", "ST (total order)"])
+    if plot_path:
+        print(f"plot written to {plot_path}")
+    return 0
+
+
+def cmd_allocate(args) -> int:
+    from swingdrive.analysis.allocation import allocate
+
+    cfg = load_config(args.config)
+    res = allocate(cfg.design, _tolerance_spec(cfg), spec_rad=_spec_rad(args.spec_arcsec), yield_target=args.yield_,
+                   samples=args.samples, verify_samples=args.verify_samples, seed=args.seed, model=args.model,
+                   combine=args.combine, step_deg=args.step_deg, bounds_factor=args.bounds_factor)
+    if args.json:
+        print_json(res.to_dict())
+        return 0 if res.success else 1
+    print(f"tolerance allocation: peak-to-peak <= {args.spec_arcsec:g}\" for {100 * args.yield_:g} % of drives, "
+          f"cost sum c_k / t_k")
+    print_table([[g, f"{res.initial_tolerances[g] * 1000:.2f}", f"{t * 1000:.2f}", f"{res.costs[g]:g}"]
+                 for g, t in res.tolerances.items()], ["error group", "start [um]", "allocated [um]", "cost factor"])
+    lo, hi = res.verified_ci
+    print(f"cost {res.cost:.4g} (start {res.initial_cost:.4g}); yield on the optimisation sample "
+          f"{100 * res.predicted_yield:.2f} %, verified on {res.verify_samples} fresh assemblies "
+          f"{100 * res.verified_yield:.2f} % (95 % CI {100 * lo:.2f} .. {100 * hi:.2f} %)")
+    print(res.message)
+    return 0 if res.success else 1
+
+
+def _common(p, *, samples, model_default="linear", combine_default="loaded", models=("paper", "linear", "exact"),
+            combines=("rigid", "loaded")):
+    add_config_argument(p)
+    p.add_argument("--samples", type=int, default=samples, help=f"assemblies (default {samples})")
+    p.add_argument("--seed", type=int, default=0, help="seed of the random streams (default 0)")
+    p.add_argument("--model", choices=models, default=model_default)
+    p.add_argument("--combine", choices=combines, default=combine_default)
+    p.add_argument("--step-deg", type=float, default=1.0, help="WG step [deg] over one ring revolution (default 1)")
+    p.add_argument("--json", action="store_true", help="print JSON")
+
+
+def register(subparsers) -> None:
+    from swingdrive.analysis.allocation import DEFAULT_OPT_SAMPLES, DEFAULT_VERIFY_SAMPLES
+    from swingdrive.analysis.sensitivity import DEFAULT_SOBOL_SAMPLES
+    from swingdrive.analysis.tolerance import DEFAULT_SAMPLES
+
+    p = subparsers.add_parser("tolerance", help="Monte Carlo of TE over drives built to the [tolerances]")
+    _common(p, samples=DEFAULT_SAMPLES)
+    p.add_argument("--spec-arcsec", type=float, default=None, help="peak-to-peak budget [arcsec]: report the yield")
+    p.add_argument("--orders", default=None, help="orders per ring revolution to report, e.g. 1,12 (default 1,Zk)")
+    p.add_argument("--csv", default=None, metavar="FILE", help="write per-assembly metrics")
+    p.add_argument("--plot", default=None, metavar="FILE", help="histogram and CDF of peak-to-peak (PNG)")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS", help="dask.distributed scheduler address")
+    p.add_argument("--exact-check", type=int, default=0, metavar="K",
+                   help="re-evaluate the first K assemblies with the exact model and report the difference")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_tolerance)
+
+    p = subparsers.add_parser("sensitivity", help="which error matters: one-at-a-time ranking or Sobol indices")
+    add_config_argument(p)
+    p.add_argument("--method", choices=("oat", "sobol"), default="sobol")
+    p.add_argument("--samples", type=int, default=DEFAULT_SOBOL_SAMPLES, help="Sobol base samples, a power of 2")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--model", choices=("paper", "linear", "exact"), default=None,
+                   help="default: paper for oat (the paper's curves), linear for sobol")
+    p.add_argument("--combine", choices=("single", "rigid", "loaded"), default=None,
+                   help="default: single for oat, loaded for sobol")
+    p.add_argument("--metric", choices=("peak_to_peak", "max_abs", "rms", "mean"), default="peak_to_peak")
+    p.add_argument("--step-deg", type=float, default=1.0, help="WG step [deg] (default 1)")
+    p.add_argument("--plot", default=None, metavar="FILE", help="bar chart (PNG)")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_sensitivity)
+
+    p = subparsers.add_parser("allocate", help="cheapest tolerances meeting a TE budget at a yield")
+    _common(p, samples=DEFAULT_OPT_SAMPLES, models=("paper", "linear"))
+    p.add_argument("--spec-arcsec", type=float, required=True, help="peak-to-peak TE budget [arcsec]")
+    p.add_argument("--yield", dest="yield_", type=float, required=True, help="required fraction of drives, in (0, 1)")
+    p.add_argument("--verify-samples", type=int, default=DEFAULT_VERIFY_SAMPLES)
+    p.add_argument("--bounds-factor", type=float, default=10.0,
+                   help="each tolerance within [t0/F, t0*F] of the config's value (default 10)")
+    p.set_defaults(func=cmd_allocate)

@@ -1,0 +1,90 @@
+"""Tolerance allocation: exact answer for one group, cost response, verified yield, bad input."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from swingdrive.analysis.allocation import allocate
+from swingdrive.analysis.tolerance import monte_carlo, tolerances_from_table
+from swingdrive.cli.main import main
+from swingdrive.design import Design
+from swingdrive.exceptions import ConfigError
+
+D = Design()
+ARCSEC = math.pi / 180 / 3600
+FAST = dict(samples=1000, verify_samples=4000, step_deg=4.0)  # coarse grid and small samples: a test, not a study
+
+
+def test_one_group_has_the_homogeneous_closed_form():
+    """With one toleranced group, TE peak-to-peak scales with t: the answer is t0 * spec / q_Y(t0)."""
+    spec = tolerances_from_table({"ring_profile": {"tolerance": 0.006}}, D)
+    res = allocate(D, spec, spec_rad=30 * ARCSEC, yield_target=0.9, **FAST)
+    cal = monte_carlo(D, spec, samples=4000, seed=1, step_deg=4.0, orders=())  # the calibration sample
+    expect = 0.006 * 30 * ARCSEC / np.quantile(cal.peak_to_peak, 0.9)
+    assert res.tolerances["ring_profile"] == pytest.approx(expect, rel=1e-9)  # exact up to round-off
+    assert res.success
+    # the fresh verification lands on the target within its 95 % interval widened by 2 %
+    assert res.verified_ci[0] - 0.02 <= 0.9 <= res.verified_ci[1] + 0.02
+
+
+def test_allocation_meets_yield_and_responds_to_costs():
+    tab = {"rod_length": {"tolerance": 0.006}, "ring_profile": {"tolerance": 0.006},
+           "rod_eccentricity": {"tolerance": 0.006}}
+    base = allocate(D, tab, spec_rad=40 * ARCSEC, yield_target=0.9, **FAST)
+    assert base.success and base.cost < base.initial_cost * 10
+    # predicted yield on the optimisation sample is the target (the constraint is active) within 1/N
+    assert base.predicted_yield == pytest.approx(0.9, abs=0.02)
+    again = monte_carlo(D, base.spec, samples=4000, seed=99, step_deg=4.0, orders=())
+    # an independent check of the tolerances found: yield within 3 binomial SDs (0.015) of the target
+    assert np.mean(again.peak_to_peak <= 40 * ARCSEC) == pytest.approx(0.9, abs=0.03)
+    dear = allocate(D, tab, spec_rad=40 * ARCSEC, yield_target=0.9, costs={"ring_profile": 10.0}, **FAST)
+    # a dearer ring profile gets a looser tolerance and the others tighten to pay for it
+    assert dear.tolerances["ring_profile"] > 1.2 * base.tolerances["ring_profile"]
+    assert dear.tolerances["rod_length"] < base.tolerances["rod_length"]
+    # the optimum beats the starting ratios scaled onto the spec (the homogeneous start)
+    assert base.cost <= _scaled_start_cost(tab) * (1 + 1e-6)
+
+
+def _scaled_start_cost(tab):
+    spec = tolerances_from_table(tab, D)
+    cal = monte_carlo(D, spec, samples=4000, seed=1, step_deg=4.0, orders=())
+    s = 40 * ARCSEC / np.quantile(cal.peak_to_peak, 0.9)
+    return 3 / (0.006 * s)
+
+
+def test_infeasible_budget_is_reported_not_hidden():
+    res = allocate(D, None, spec_rad=0.01 * ARCSEC, yield_target=0.9, bounds_factor=2.0, **FAST)
+    assert not res.success and "cannot be met within bounds_factor=2" in res.message
+    assert all(v == pytest.approx(0.003) for v in res.tolerances.values())  # all at the tight bound t0/2
+
+
+@pytest.mark.parametrize("kw, match", [
+    ({"yield_target": 1.0}, r"yield=1.0: must lie strictly between 0 and 1"),
+    ({"yield_target": 0.0}, r"yield=0.0: must lie strictly between 0 and 1"),
+    ({"spec_rad": 0.0}, r"spec=0 rad: the peak-to-peak TE budget must be positive"),
+    ({"bounds_factor": 1.0}, r"bounds_factor=1: must be greater than 1"),
+    ({"costs": {"ring_gear": 2.0}}, r"costs: 'ring_gear' is not a toleranced group"),
+    ({"costs": {"rod_length": -2.0}}, r"costs\[rod_length\]=-2: must not be negative"),
+    ({"samples": 0}, r"samples=0: must be an integer >= 1"),
+])
+def test_bad_allocation_arguments(kw, match):
+    args = {"spec_rad": 30 * ARCSEC, "yield_target": 0.9, **FAST, **kw}
+    with pytest.raises(ConfigError, match=match):
+        allocate(D, None, **args)
+
+
+def test_cli_allocate(capsys):
+    rc = main(["allocate", "--spec-arcsec", "40", "--yield", "0.9", "--samples", "800", "--verify-samples", "2000",
+               "--step-deg", "6", "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert rc == 0 and out["success"]
+    assert set(out["tolerances_mm"]) == {"wg_eccentricity", "wg_profile", "rod_eccentricity", "rod_length",
+                                         "ring_eccentricity", "ring_profile"}
+    assert out["cost"] == pytest.approx(sum(1 / t for t in out["tolerances_mm"].values()), rel=1e-9)
+    assert main(["allocate", "--spec-arcsec", "40", "--yield", "95"]) == 2
+    err = capsys.readouterr().err
+    assert "yield=95.0: must lie strictly between 0 and 1" in err and err.count("\n") == 1
