@@ -26,6 +26,18 @@ def parse_angle_list(text: str, name: str = "--wg-angle") -> np.ndarray:
     return np.array(values)
 
 
+def positive_float(text: str, name: str, unit: str = "") -> float:
+    """A finite positive number given on the command line, or a :class:`ConfigError` naming the option."""
+    rule = f"must be a positive number{f' [{unit}]' if unit else ''}"
+    try:
+        value = float(text)
+    except ValueError:
+        raise ConfigError(f"{name}={text!r}: {rule}") from None
+    if not (math.isfinite(value) and value > 0.0):
+        raise ConfigError(f"{name}={text!r}: {rule}")
+    return value
+
+
 def to_jsonable(obj):
     if isinstance(obj, dict):
         return {k: to_jsonable(v) for k, v in obj.items()}

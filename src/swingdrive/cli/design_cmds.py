@@ -12,7 +12,7 @@ import sys
 
 import numpy as np
 
-from swingdrive.cli.common import add_config_argument, parse_angle_list, print_json, print_table
+from swingdrive.cli.common import add_config_argument, parse_angle_list, positive_float, print_json, print_table
 from swingdrive.config import load_config
 from swingdrive.exceptions import ConfigError, DesignError
 
@@ -115,16 +115,6 @@ def cmd_kinematics(args) -> int:
 # --- profile ------------------------------------------------------------------------------------
 
 
-def _chord_tol(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise ConfigError(f"--chord-tol={text!r}: must be a positive number [mm]") from None
-    if not (math.isfinite(value) and value > 0.0):
-        raise ConfigError(f"--chord-tol={text!r}: must be a positive number [mm]")
-    return value
-
-
 def cmd_profile(args) -> int:
     from swingdrive.io.export import EXPORT_FORMATS, export_profiles
 
@@ -133,7 +123,7 @@ def cmd_profile(args) -> int:
         fmt = args.out.rsplit(".", 1)[-1].lower() if "." in args.out else ""
         if fmt not in EXPORT_FORMATS:
             raise ConfigError(f"--out={args.out!r}: give --format csv|dxf|svg or a file ending in .csv, .dxf or .svg")
-    tol = _chord_tol(args.chord_tol)
+    tol = positive_float(args.chord_tol, "--chord-tol", "mm")
     design = load_config(args.config).design
     result = export_profiles(design, args.out, fmt=fmt, member=args.member, chord_tol=tol)
     if args.json:

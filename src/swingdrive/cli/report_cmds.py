@@ -1,0 +1,81 @@
+"""CLI: ``report`` (self-contained HTML/PDF report of a config) and ``serve`` (the local web app).
+
+Both only parse, call the library and print (:mod:`swingdrive.report`, :mod:`swingdrive.web`).
+"""
+
+from __future__ import annotations
+
+import socket
+import sys
+
+from swingdrive.cli.common import add_config_argument, positive_float, print_json
+from swingdrive.exceptions import ConfigError
+
+SERVE_HOST = "127.0.0.1"  # the app has no authentication: it listens on the loopback interface only
+
+
+def cmd_report(args) -> int:
+    from swingdrive.config import load_config
+    from swingdrive.report import ReportOptions, build_report
+
+    if not args.out.lower().endswith((".html", ".htm")):
+        raise ConfigError(f"--out={args.out!r}: the report is an HTML file, give a name ending in .html")
+    if args.samples is not None and args.samples < 1:
+        raise ConfigError(f"--samples={args.samples}: must be an integer >= 1")
+    if args.seed is not None and args.seed < 0:
+        raise ConfigError(f"--seed={args.seed}: must be an integer >= 0")
+    opts = ReportOptions(model=args.model, combine=args.combine, tooth=args.tooth,
+                         step_deg=positive_float(args.step_deg, "--step-deg", "deg"), samples=args.samples, seed=args.seed)
+    cfg = load_config(args.config)
+    result = build_report(cfg, args.out, recording=args.recording, pdf=args.pdf, options=opts)
+    if args.json:
+        print_json(result)
+        return 0
+    print(f"wrote {result['html']}" + (f" and {result['pdf']} ({result['pdf_pages']} pages)" if result["pdf"] else ""))
+    for note in result["omitted"]:
+        print(f"swingdrive: note: {note}", file=sys.stderr)
+    return 0
+
+
+def _check_port(port: int) -> None:
+    if not 1 <= port <= 65535:
+        raise ConfigError(f"--port={port}: must be an integer from 1 to 65535")
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        try:
+            s.bind((SERVE_HOST, port))
+        except OSError as exc:
+            raise ConfigError(f"--port={port}: cannot listen on {SERVE_HOST}:{port} ({exc.strerror or exc}); "
+                              f"is another server running? choose another --port") from None
+
+
+def cmd_serve(args) -> int:
+    try:
+        import uvicorn
+
+        from swingdrive.web.app import create_app
+    except ImportError as exc:
+        raise ConfigError(f"serve needs the web extras (fastapi, uvicorn, python-multipart): {exc}") from None
+    _check_port(args.port)
+    print(f"swingdrive web app on http://{SERVE_HOST}:{args.port}/ (Ctrl-C to stop)", file=sys.stderr)
+    uvicorn.run(create_app(), host=SERVE_HOST, port=args.port, log_level="warning")
+    return 0
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser("report", help="write a self-contained HTML report (optionally PDF) of a config")
+    add_config_argument(p)
+    p.add_argument("--out", default="report.html", help="HTML file to write (default report.html)")
+    p.add_argument("--pdf", action="store_true", help="also write a PDF next to it (same name, .pdf)")
+    p.add_argument("--recording", default=None, help="rig recording (CSV, CSV.gz, Parquet) to compare with")
+    p.add_argument("--model", choices=("paper", "linear", "exact"), default="linear", help="TE model (default linear)")
+    p.add_argument("--combine", choices=("single", "rigid", "loaded"), default="loaded", help="tooth combination (default loaded)")
+    p.add_argument("--tooth", type=int, default=0, help="tooth followed with --combine single (default 0)")
+    p.add_argument("--step-deg", default="0.5", help="WG step of the TE curves [deg] (default 0.5)")
+    p.add_argument("--samples", type=int, default=None, help="Monte-Carlo assemblies (default 20000)")
+    p.add_argument("--seed", type=int, default=None, help="seed of the Monte Carlo (default 0)")
+    p.add_argument("--json", action="store_true", help="machine-readable summary on stdout")
+    p.set_defaults(func=cmd_report)
+
+    p = subparsers.add_parser("serve", help="run the local web app (127.0.0.1 only)")
+    p.add_argument("--port", type=int, default=8050, help="TCP port on 127.0.0.1 (default 8050)")
+    p.set_defaults(func=cmd_serve)

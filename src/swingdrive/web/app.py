@@ -1,0 +1,571 @@
+"""The local web app: edit a drive, watch it turn, see its TE, run a tolerance study, compare a rig run.
+
+A FastAPI application with JSON endpoints and one static page (``static/index.html`` + ``app.js``,
+plain JavaScript that draws the drive and the curves in SVG from the JSON the server returns). The
+server only parses requests, calls the library and serialises its results; it holds no model code.
+
+Requests carry the same tables as a TOML config (``design``, ``errors``, ``tolerances``), with
+numbers possibly typed as text (form fields): a text that reads as a number is taken as one, any
+other text is passed on so that the library's own validation names the field and the rule. A user
+mistake (:class:`~swingdrive.exceptions.SwingdriveError`) comes back as HTTP 422 with
+``{"field": ..., "message": ...}``; ``field`` is the form field the message names (e.g.
+``design.roller_radius``, ``errors.wg_eccentricity.magnitude``) so the page can show it next to
+that field. Anything else is a 500 with a one-line message; the server keeps serving either way.
+
+The Monte-Carlo study runs in a background thread, chunk by chunk, so that the page can poll its
+progress and cancel it between chunks (:class:`StudyJob`). Uploaded recordings and generated
+files live in a temporary folder removed when the app shuts down.
+"""
+
+from __future__ import annotations
+
+import inspect
+import math
+import re
+import shutil
+import tempfile
+import threading
+import time
+import uuid
+from contextlib import asynccontextmanager
+from pathlib import Path
+
+import numpy as np
+from typing import Any
+
+from fastapi import Body, FastAPI, File, Form, UploadFile
+from fastapi.exceptions import RequestValidationError
+from fastapi.responses import FileResponse, JSONResponse, Response
+from fastapi.staticfiles import StaticFiles
+
+from swingdrive import __version__
+from swingdrive.cli.common import to_jsonable
+from swingdrive.config import parse_config
+from swingdrive.design import Design
+from swingdrive.exceptions import ConfigError, SwingdriveError
+from swingdrive.report import data as D
+
+STATIC = Path(__file__).with_name("static")
+DRAWING_FRAMES = 180  # frames of the animation over one WG revolution: 2 deg steps, smooth at 30 fps
+MAX_FRAMES = 720
+PROFILE_POINTS_PER_CYCLE = 120  # points per WG lobe / ring tooth space in the drawing: smooth on screen
+WEB_STEP_DEG = 1.0  # WG step of the TE curves [deg]: 2160 points per ring revolution of the paper drive
+MAX_CURVE_POINTS = 4000  # points sent per curve; the page draws them as one SVG polyline
+MAX_STUDY_SAMPLES = 2_000_000  # about a minute of the fast Monte Carlo: a study the page can still wait for
+MAX_EXACT_SAMPLES = 2_000  # the exact model solves every assembly (~0.2 s each)
+PROGRESS_CHUNKS = 50  # a study reports progress (and can be cancelled) about this often
+HISTOGRAM_BINS = 40
+ARCSEC_PER_RAD = 180.0 / math.pi * 3600.0
+
+
+# --- request parsing and errors -------------------------------------------------------------------
+
+_NUMBER = re.compile(r"^[+-]?(\d+(\.\d*)?|\.\d+)([eE][+-]?\d+)?$")
+_INT = re.compile(r"^[+-]?\d+$")
+
+
+def coerce(value):
+    """Form values to TOML-like values: numeric text becomes a number, the rest is left to the library."""
+    if isinstance(value, dict):
+        return {k: coerce(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [coerce(v) for v in value]
+    if isinstance(value, str):
+        text = value.strip()
+        if _INT.match(text):
+            return int(text)
+        if _NUMBER.match(text):
+            return float(text)
+    return value
+
+
+_FIELD = re.compile(r"^(\[?[A-Za-z_][\w]*\]?(?:\.[A-Za-z_][\w]*|\[\d+\])*)\s*(?:=|:)")
+OPTION_NAMES = ("model", "combine", "tooth", "step_deg", "samples", "seed", "frames", "member", "chord_tol", "wg_angle",
+                "exact_check", "confidence", "spec")
+
+
+def field_of(message: str) -> str | None:
+    """The form field a library message names: ``roller_radius=...`` -> ``design.roller_radius``."""
+    m = _FIELD.match(message)
+    if not m:
+        return None
+    name = m.group(1)
+    if name.startswith("["):
+        section, _, rest = name[1:].partition("]")
+        rest = rest.lstrip(".")
+        return f"{section}.{rest}" if rest else section
+    head = re.split(r"[.\[]", name, maxsplit=1)[0]
+    if head in Design.keys():
+        return f"design.{name}"
+    if head in OPTION_NAMES:
+        return f"options.{name}"
+    if head.startswith("--"):
+        return f"options.{head[2:]}"
+    return name
+
+
+def user_error(message: str, field: str | None = None, status: int = 422) -> JSONResponse:
+    return JSONResponse({"field": field if field is not None else field_of(message), "message": message}, status_code=status)
+
+
+def _table(body: dict, name: str) -> dict:
+    value = body.get(name) or {}
+    if not isinstance(value, dict):
+        raise ConfigError(f"[{name}]: must be a table (a JSON object), got {type(value).__name__}")
+    return coerce(value)
+
+
+def config_of(body) -> "object":
+    """A validated :class:`~swingdrive.config.Config` from a request body ``{design, errors, tolerances}``."""
+    if not isinstance(body, dict):
+        raise ConfigError("request: the body must be a JSON object with design, errors, tolerances, options")
+    data = {}
+    for name in ("design", "errors", "tolerances"):
+        if name in body:
+            data[name] = _table(body, name)
+    return parse_config(data)
+
+
+def options_of(body) -> dict:
+    opts = body.get("options") or {} if isinstance(body, dict) else {}
+    if not isinstance(opts, dict):
+        raise ConfigError("options: must be a JSON object")
+    return coerce(opts)
+
+
+def _choice(name, value, choices):
+    if value not in choices:
+        raise ConfigError(f"{name}={value!r}: choose one of {', '.join(map(str, choices))}")
+    return value
+
+
+def _int_option(opts, name, default, lo, hi):
+    v = opts.get(name, default)
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or (isinstance(v, float) and not v.is_integer()):
+        raise ConfigError(f"{name}={v!r}: must be an integer from {lo} to {hi}")
+    v = int(v)
+    if not lo <= v <= hi:
+        raise ConfigError(f"{name}={v}: must be an integer from {lo} to {hi}")
+    return v
+
+
+def _float_option(opts, name, default, lo, hi, unit=""):
+    v = opts.get(name, default)
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or not lo <= v <= hi:
+        raise ConfigError(f"{name}={v!r}: must be a number from {lo:g} to {hi:g}{f' {unit}' if unit else ''}")
+    return float(v)
+
+
+def _te_options(opts) -> dict:
+    return {
+        "model": _choice("model", opts.get("model", "linear"), ("paper", "linear", "exact")),
+        "combine": _choice("combine", opts.get("combine", "loaded"), ("single", "rigid", "loaded")),
+        "tooth": _int_option(opts, "tooth", 0, 0, 10_000),
+        "step_deg": _float_option(opts, "step_deg", WEB_STEP_DEG, 0.05, 30.0, "deg"),
+    }
+
+
+def _errors_of(cfg):
+    """The web page always sends its [errors] fields: all zero means an ideal drive (no paper fallback)."""
+    from swingdrive.te import errors_from_table
+
+    return errors_from_table(cfg.errors, cfg.design)
+
+
+def _curve(res, name, label):
+    """A TE curve as JSON: ring angle [deg], TE [arcsec] (null where the model is not valid)."""
+    x = np.degrees(res.ring_angle)
+    y = np.where(res.valid, res.te * ARCSEC_PER_RAD, np.nan)
+    step = max(1, int(math.ceil(x.size / MAX_CURVE_POINTS)))
+    return {"name": name, "label": label, "x": np.round(x[::step], 4), "y": np.round(y[::step], 5)}
+
+
+# --- the Monte-Carlo job ---------------------------------------------------------------------------
+
+
+class StudyCancelled(Exception):
+    pass
+
+
+class StudyJob:
+    """A tolerance study running in a background thread; progress in assemblies, cancel between chunks."""
+
+    def __init__(self, cfg, opts: dict):
+        self.id = uuid.uuid4().hex[:12]
+        self.cfg = cfg
+        self.opts = opts
+        self.total = opts["samples"]
+        self.done = 0
+        self.state = "running"
+        self.message = ""
+        self.result = None
+        self.started = time.monotonic()
+        self.elapsed = 0.0
+        self.cancel_event = threading.Event()
+        self.thread = threading.Thread(target=self._run, name=f"study-{self.id}", daemon=True)
+
+    def start(self):
+        self.thread.start()
+        return self
+
+    def cancel(self):
+        self.cancel_event.set()
+
+    def status(self) -> dict:
+        return {
+            "id": self.id, "state": self.state, "done": self.done, "total": self.total,
+            "progress": self.done / self.total if self.total else 0.0, "message": self.message,
+            "elapsed_s": (time.monotonic() - self.started) if self.state == "running" else self.elapsed,
+            "result": self.result,
+        }
+
+    def _tick(self, n):
+        self.done = n
+        if self.cancel_event.is_set():
+            raise StudyCancelled()
+
+    def _run(self):
+        try:
+            res = run_study(self.cfg, self.opts, self._tick)
+            self.result = study_json(res, self.opts)
+            self.state = "done"
+        except StudyCancelled:
+            self.state = "cancelled"
+            self.message = f"cancelled after {self.done} of {self.total} assemblies"
+        except SwingdriveError as exc:
+            self.state = "error"
+            self.message = str(exc)
+        except Exception as exc:  # a bug: report it on the page, keep serving
+            self.state = "error"
+            self.message = f"internal error: {type(exc).__name__}: {exc}"
+        finally:
+            self.elapsed = time.monotonic() - self.started
+
+
+def run_study(cfg, opts, tick):
+    """Monte Carlo of :mod:`swingdrive.analysis.tolerance`, in chunks, calling ``tick(done)`` after each.
+
+    If ``monte_carlo`` takes a progress callback it is used as it is. Otherwise the study is run
+    through the library's chunk API (``linear_te``, ``fast_evaluator``, ``evaluate_chunk``): the
+    assemblies are drawn per block of ``BLOCK`` from their own random streams, so evaluating the
+    same blocks chunk by chunk gives exactly the assemblies (and metrics) of
+    :func:`~swingdrive.analysis.tolerance.monte_carlo` with the same seed. Cancelling raises
+    :class:`StudyCancelled` from ``tick`` between chunks.
+    """
+    tol, missing = D.optional("swingdrive.analysis.tolerance", "monte_carlo", "tolerances_from_table")
+    if missing:
+        raise ConfigError(f"tolerance study unavailable: {missing.reason}")
+    design = cfg.design
+    spec = tol.tolerances_from_table(cfg.tolerances, design)
+    samples, seed, model, combine = opts["samples"], opts["seed"], opts["model"], opts["combine"]
+    params = inspect.signature(tol.monte_carlo).parameters
+    hook = next((n for n in ("callback", "on_progress", "progress_callback") if n in params), None)
+    if hook:  # the library reports progress itself
+        return tol.monte_carlo(design, spec, samples=samples, seed=seed, model=model, combine=combine,
+                               **{hook: lambda done, total=None: tick(done)})
+    needed = ("linear_te", "chunk_size", "evaluate_chunk", "draw_assemblies", "direct_metrics", "default_orders",
+              "ToleranceResult", "BLOCK")
+    if not all(hasattr(tol, n) for n in needed):  # no chunked API: one call, progress jumps at the end
+        res = tol.monte_carlo(design, spec, samples=samples, seed=seed, model=model, combine=combine)
+        tick(samples)
+        return res
+    if model == "exact":
+        scale = spec.scale()
+        rows = []
+        for start in range(0, samples, tol.BLOCK):
+            stop = min(start + tol.BLOCK, samples)
+            z = tol.draw_assemblies(spec, seed, start, stop) * scale
+            for i in range(stop - start):
+                rows.append(tol.direct_metrics(design, spec, z[i], model="exact", combine=combine))
+                tick(start + i + 1)
+        get = lambda k: np.array([r[k] for r in rows])  # noqa: E731
+        return tol.ToleranceResult("exact", combine, samples, seed, tuple(tol.default_orders(design)), get("peak_to_peak"),
+                                   get("max_abs"), get("rms"), get("mean"), np.stack([r["orders"] for r in rows]),
+                                   get("jam").astype(bool) if combine == "rigid" else None, spec, {})
+    base = tol.linear_te(design, None, model=model, combine=combine, wg_orders=spec.wg_orders)
+    # the evaluator exactly as monte_carlo builds it (tests/test_web_api.py checks the numbers agree)
+    evaluator = tol.fast_evaluator(base, spec) if hasattr(tol, "fast_evaluator") else base.scaled(spec.scale())
+    size = min(tol.chunk_size(evaluator), max(tol.BLOCK, tol.BLOCK * (samples // (tol.BLOCK * PROGRESS_CHUNKS))))
+    parts = []
+    tick(0)
+    for start in range(0, samples, size):
+        stop = min(start + size, samples)
+        parts.append(tol.evaluate_chunk(evaluator, spec, seed, start, stop))
+        tick(stop)
+    cat = lambda k: None if parts[0][k] is None else np.concatenate([p[k] for p in parts], axis=0)  # noqa: E731
+    return tol.ToleranceResult(model, combine, samples, seed, evaluator.orders, cat("peak_to_peak"), cat("max_abs"),
+                               cat("rms"), cat("mean"), cat("orders"), cat("jam"), spec, {"chunk_size": size})
+
+
+def study_json(res, opts) -> dict:
+    summ = res.summary()
+    p2p = np.asarray(res.peak_to_peak) * ARCSEC_PER_RAD
+    counts, edges = np.histogram(p2p, bins=HISTOGRAM_BINS)
+    rows = []
+    for name in ("peak_to_peak", "max_abs", "rms", "mean"):
+        s = summ[f"{name}_deg"]
+        rows.append({"metric": name, **{k: s[k] * 3600.0 for k in ("mean", "std", "p50", "p95", "p99")}})
+    return {
+        "samples": res.samples, "seed": res.seed, "model": res.model, "combine": res.combine,
+        "table": rows, "histogram": {"counts": counts, "edges": edges},
+        "jam_fraction": summ.get("jam_fraction"),
+        "p95_arcsec": summ["peak_to_peak_deg"]["p95"] * 3600.0, "p99_arcsec": summ["peak_to_peak_deg"]["p99"] * 3600.0,
+    }
+
+
+# --- the application ------------------------------------------------------------------------------
+
+
+def create_app(workdir: str | Path | None = None) -> FastAPI:
+    """The web app. ``workdir``: folder for uploads and generated files (default: a temporary one)."""
+    own_dir = workdir is None
+    work = Path(tempfile.mkdtemp(prefix="swingdrive-web-")) if own_dir else Path(workdir)
+    work.mkdir(parents=True, exist_ok=True)
+    jobs: dict[str, StudyJob] = {}
+    recordings: dict[str, Path] = {}
+
+    @asynccontextmanager
+    async def lifespan(app):
+        yield
+        for job in jobs.values():
+            job.cancel()
+        if own_dir:
+            shutil.rmtree(work, ignore_errors=True)
+
+    app = FastAPI(title="swingdrive", version=__version__, lifespan=lifespan, docs_url=None, redoc_url=None)
+    app.state.jobs = jobs
+    app.state.recordings = recordings
+    app.state.workdir = work
+
+    @app.exception_handler(SwingdriveError)
+    async def _user_mistake(request, exc):
+        return user_error(str(exc))
+
+    @app.exception_handler(RequestValidationError)
+    async def _bad_request(request, exc):
+        errs = exc.errors() or [{}]
+        first = errs[0]
+        if first.get("type") == "json_invalid":
+            detail = (first.get("ctx") or {}).get("error", "")
+            return user_error(f"request: the body is not valid JSON{f' ({detail})' if detail else ''}", field=None)
+        where = ".".join(str(p) for p in first.get("loc", ())[1:] if isinstance(p, str))
+        return user_error(f"request{f' {where}' if where else ''}: {first.get('msg', 'invalid request')}", field=where or None)
+
+    @app.exception_handler(Exception)
+    async def _bug(request, exc):
+        return JSONResponse({"field": None, "message": f"internal error: {type(exc).__name__}: {exc}"}, status_code=500)
+
+    def ok(obj) -> JSONResponse:
+        return JSONResponse(to_jsonable(obj))
+
+    # -- pages --
+    @app.get("/", include_in_schema=False)
+    def index():
+        return FileResponse(STATIC / "index.html", media_type="text/html")
+
+    app.mount("/static", StaticFiles(directory=STATIC), name="static")
+
+    @app.get("/api/version")
+    def version():
+        return {"swingdrive": __version__}
+
+    @app.get("/api/defaults")
+    def defaults():
+        """The paper's drive and study conditions, to fill the form."""
+        from swingdrive.te.errors import PAPER_ERROR_MM, PAPER_PHASE_DEG
+
+        tol_table, _ = D.optional("swingdrive.analysis.tolerance", "default_tolerance_table")
+        e, p = PAPER_ERROR_MM, PAPER_PHASE_DEG
+        return ok({
+            "design": Design().to_dict(),
+            "errors": {
+                "wg_eccentricity": {"magnitude": e, "phase_deg": p}, "wg_profile": e,
+                "rod_eccentricity": {"magnitude": e, "phase_deg": p}, "rod_length": e,
+                "ring_eccentricity": {"magnitude": e, "phase_deg": p},
+                "ring_profile": {"form": e, "radial": e, "pitch": e},
+            },
+            "tolerances": tol_table.default_tolerance_table() if tol_table else {},
+            "choices": {"motion_law": list(_motion_laws()), "ring_rotation": ["same", "opposite"]},
+            "features": {"study": tol_table is not None, "rig": D.optional("swingdrive.rig.analysis", "analyze_file")[0] is not None},
+        })
+
+    # -- design --
+    @app.post("/api/design")
+    def design(body: Any = Body(None)):
+        from swingdrive.kinematics import design_summary
+
+        cfg = config_of(body)
+        return ok({"summary": design_summary(cfg.design)})
+
+    @app.post("/api/te")
+    def te(body: Any = Body(None)):
+        cfg = config_of(body)
+        o = _te_options(options_of(body))
+        errors = _errors_of(cfg)
+        results = D.te_by_group(cfg.design, errors, **o)
+        from swingdrive.te.study import GROUP_LABELS
+
+        curves = [_curve(r, name, GROUP_LABELS.get(name, name).split(" (")[0]) for name, r in results.items()]
+        return ok({"options": o, "curves": curves, "table": D.te_table(results),
+                   "message": "" if curves else "every error is zero: the drive has no transmission error"})
+
+    @app.post("/api/drawing")
+    def drawing(body: Any = Body(None)):
+        from swingdrive.geometry import actual_profile
+        from swingdrive.kinematics import mesh_state
+
+        cfg = config_of(body)
+        opts = options_of(body)
+        n = _int_option(opts, "frames", DRAWING_FRAMES, 1, MAX_FRAMES)
+        d = cfg.design
+        u_wg = np.linspace(0.0, 2 * np.pi * d.waves, PROFILE_POINTS_PER_CYCLE * d.waves, endpoint=False)
+        u_ring = np.linspace(0.0, 2 * np.pi * d.ring_teeth, PROFILE_POINTS_PER_CYCLE * d.ring_teeth, endpoint=False)
+        phi = np.linspace(0.0, 2 * np.pi, n, endpoint=False)
+        st = mesh_state(d, phi)
+        r3 = lambda a: np.round(a, 3)  # noqa: E731  (1 um on screen is plenty)
+        return ok({
+            "movable_teeth": d.movable_teeth, "roller_radius": d.roller_radius, "distribution_radius": d.distribution_radius,
+            "signed_ratio": d.signed_ratio,
+            "wg_profile": r3(actual_profile(d, u_wg, "wg")), "ring_profile": r3(actual_profile(d, u_ring, "ring")),
+            "frames": {
+                "wg_angle_deg": np.degrees(phi), "ring_angle_deg": np.degrees(phi / d.signed_ratio),
+                "O1": r3(st.O1), "O2": r3(st.O2), "M": r3(st.M), "N": r3(st.N), "lift": st.lift,
+            },
+        })
+
+    # -- downloads --
+    def _profile(fmt):
+        def handler(body: Any = Body(None)):
+            from swingdrive.io.export import export_profiles
+
+            cfg = config_of(body)
+            opts = options_of(body)
+            member = _choice("member", opts.get("member", "both"), ("wg", "ring", "both"))
+            tol = _float_option(opts, "chord_tol", 1e-3, 1e-6, 1.0, "mm")
+            path = work / f"profile-{uuid.uuid4().hex[:8]}.{fmt}"
+            export_profiles(cfg.design, path, fmt=fmt, member=member, chord_tol=tol)
+            data = path.read_bytes()
+            path.unlink(missing_ok=True)
+            media = {"dxf": "application/dxf", "csv": "text/csv", "svg": "image/svg+xml"}[fmt]
+            return Response(data, media_type=media, headers={"Content-Disposition": f'attachment; filename="swingdrive_profiles.{fmt}"'})
+
+        return handler
+
+    for fmt in ("dxf", "csv", "svg"):
+        app.post(f"/api/profile.{fmt}")(_profile(fmt))
+
+    @app.post("/api/report")
+    def report(body: Any = Body(None)):
+        from swingdrive.report import ReportOptions, build_report
+
+        cfg = config_of(body)
+        o = _te_options(options_of(body))
+        rig_id = (body.get("rig_id") or None) if isinstance(body, dict) else None
+        if rig_id is not None and rig_id not in recordings:
+            raise ConfigError(f"rig_id={rig_id!r}: no such uploaded recording (upload it again)")
+        out = work / f"report-{uuid.uuid4().hex[:8]}.html"
+        samples = _int_option(options_of(body), "samples", 5000, 1, MAX_STUDY_SAMPLES)
+        build_report(cfg, out, recording=recordings.get(rig_id) if rig_id else None,
+                     options=ReportOptions(samples=samples, paper_errors_if_empty=False, **o))
+        data = out.read_bytes()
+        out.unlink(missing_ok=True)
+        return Response(data, media_type="text/html",
+                        headers={"Content-Disposition": 'attachment; filename="swingdrive_report.html"'})
+
+    # -- tolerance study --
+    @app.post("/api/study")
+    def study_start(body: Any = Body(None)):
+        cfg = config_of(body)
+        opts = options_of(body)
+        model = _choice("model", opts.get("model", "linear"), ("paper", "linear", "exact"))
+        o = {
+            "model": model,
+            "combine": _choice("combine", opts.get("combine", "loaded"), ("loaded", "rigid")),
+            "samples": _int_option(opts, "samples", 2000, 1, MAX_EXACT_SAMPLES if model == "exact" else MAX_STUDY_SAMPLES),
+            "seed": _int_option(opts, "seed", 0, 0, 2**63 - 1),
+        }
+        tol, missing = D.optional("swingdrive.analysis.tolerance", "tolerances_from_table")
+        if missing:
+            raise ConfigError(f"tolerance study unavailable: {missing.reason}")
+        tol.tolerances_from_table(cfg.tolerances, cfg.design)  # validate now: the error goes next to its field
+        for old in [j for j in jobs.values() if j.state != "running"][:-20]:  # keep the last finished ones
+            jobs.pop(old.id, None)
+        job = StudyJob(cfg, o).start()
+        jobs[job.id] = job
+        return ok(job.status())
+
+    def _job(job_id) -> StudyJob:
+        if job_id not in jobs:
+            raise ConfigError(f"study={job_id!r}: no such study (finished studies are kept for a while only)")
+        return jobs[job_id]
+
+    @app.get("/api/study/{job_id}")
+    def study_status(job_id: str):
+        return ok(_job(job_id).status())
+
+    @app.post("/api/study/{job_id}/cancel")
+    def study_cancel(job_id: str):
+        job = _job(job_id)
+        job.cancel()
+        job.thread.join(timeout=5.0)
+        return ok(job.status())
+
+    # -- rig recording --
+    @app.post("/api/rig")
+    def rig_upload(file: UploadFile = File(...), config: str = Form("{}")):
+        import json
+
+        rig, missing = D.optional("swingdrive.rig.analysis", "analyze_file")
+        if missing:
+            raise ConfigError(f"rig analysis unavailable: {missing.reason}")
+        try:
+            body = json.loads(config or "{}")
+        except ValueError:
+            raise ConfigError("config: the form field must be JSON") from None
+        cfg = config_of(body)
+        o = _te_options(options_of(body))
+        name = Path(file.filename or "recording.csv").name
+        suffix = "".join(Path(name).suffixes[-2:]) if name.lower().endswith(".csv.gz") else Path(name).suffix
+        if suffix.lower() not in (".csv", ".csv.gz", ".parquet", ".pq", ".gz"):
+            return user_error(f"file={name!r}: a recording is a .csv, .csv.gz or .parquet file", field="rig.file")
+        rid = uuid.uuid4().hex[:12]
+        folder = work / f"rig-{rid}"
+        folder.mkdir()
+        path = folder / name  # the user's file name, so that messages and the report name it
+        with path.open("wb") as fh:
+            shutil.copyfileobj(file.file, fh)
+        try:
+            an = rig.analyze_file(path, cfg.design)
+        except SwingdriveError as exc:
+            shutil.rmtree(folder, ignore_errors=True)
+            msg = str(exc).replace(str(path), name)
+            return user_error(msg, field="rig.file")
+        recordings[rid] = path
+        summary = an.to_dict()
+        summary["source"] = name
+        out = {"id": rid, "summary": summary, "curves": [], "comparison": None, "message": ""}
+        cmp, missing = D.optional("swingdrive.rig.compare", "compare_with_model")
+        if cmp is None:
+            step = max(1, int(math.ceil(an.angle_deg.size / MAX_CURVE_POINTS)))
+            out["curves"].append({"name": "rig", "label": "rig, synchronous average",
+                                  "x": an.angle_deg[::step], "y": an.sync_te_deg[::step] * 3600.0})
+            out["message"] = missing.note()
+            return ok(out)
+        combine = "loaded" if o["combine"] == "single" else o["combine"]
+        c = cmp.compare_with_model(an, cfg.design, _errors_of(cfg), model=o["model"], combine=combine)
+        step = max(1, int(math.ceil(c.angle_deg.size / MAX_CURVE_POINTS)))
+        out["comparison"] = c.to_dict()
+        out["curves"] = [
+            {"name": "rig", "label": "rig, synchronous average (zero mean)", "x": c.angle_deg[::step], "y": c.measured_deg[::step] * 3600.0},
+            {"name": "model", "label": f"model {c.model}, {c.combine} (zero mean, shifted {c.shift_deg:+.3g} deg)",
+             "x": c.angle_deg[::step], "y": c.model_deg[::step] * 3600.0},
+        ]
+        return ok(out)
+
+    return app
+
+
+def _motion_laws():
+    from swingdrive.motion import MOTION_LAWS
+
+    return MOTION_LAWS
