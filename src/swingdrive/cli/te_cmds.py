@@ -129,7 +129,7 @@ def cmd_paper(args) -> int:
     ):
         vals = [study.facts[m][key] for m in models]
         fact_rows.append([label] + [f"{v:.3f}" if isinstance(v, float) else str(v) for v in vals] + [str(claim)])
-    print_table(fact_rows, ["periodicity fact"] + list(models) + ["paper"])
+    print_table(fact_rows, ["periodicity fact"] + list(models) + ["Wei 2020 states"])
     print(f"\n{len(files)} figures, {len(study.curves)} curves and summary.json written to {out}/")
     return 0
 
