@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from swingdrive.analysis.allocation import allocate
+from swingdrive.analysis.allocation import VERIFY_CONFIDENCE, allocate, calibration_margin
 from swingdrive.analysis.tolerance import monte_carlo, tolerances_from_table
 from swingdrive.cli.main import main
 from swingdrive.design import Design
@@ -23,12 +23,14 @@ def test_one_group_has_the_homogeneous_closed_form():
     """With one toleranced group, TE peak-to-peak scales with t: the answer is t0 * spec / q_Y(t0)."""
     spec = tolerances_from_table({"ring_profile": {"tolerance": 0.006}}, D)
     res = allocate(D, spec, spec_rad=30 * ARCSEC, yield_target=0.9, **FAST)
+    # the design yield is the target plus z sqrt(y (1 - y) (1/n_cal + 1/n_verify)), z = Phi^-1(0.975) = 1.95996
+    assert res.margin == pytest.approx(1.959964 * math.sqrt(0.9 * 0.1 * 2 / 4000), rel=1e-6)  # z to 7 digits
+    assert res.design_yield == 0.9 + res.margin
     cal = monte_carlo(D, spec, samples=4000, seed=1, step_deg=4.0, orders=())  # the calibration sample
-    expect = 0.006 * 30 * ARCSEC / np.quantile(cal.peak_to_peak, 0.9)
+    expect = 0.006 * 30 * ARCSEC / np.quantile(cal.peak_to_peak, res.design_yield)
     assert res.tolerances["ring_profile"] == pytest.approx(expect, rel=1e-9)  # exact up to round-off
-    assert res.success
-    # the fresh verification lands on the target within its 95 % interval widened by 2 %
-    assert res.verified_ci[0] - 0.02 <= 0.9 <= res.verified_ci[1] + 0.02
+    assert res.success and res.converged
+    assert res.verified_yield >= 0.9  # the fresh verification meets the target
 
 
 def test_allocation_meets_yield_and_responds_to_costs():
@@ -36,11 +38,12 @@ def test_allocation_meets_yield_and_responds_to_costs():
            "rod_eccentricity": {"tolerance": 0.006}}
     base = allocate(D, tab, spec_rad=40 * ARCSEC, yield_target=0.9, **FAST)
     assert base.success and base.cost < base.initial_cost * 10
-    # predicted yield on the optimisation sample is the target (the constraint is active) within 1/N
-    assert base.predicted_yield == pytest.approx(0.9, abs=0.02)
+    # yield on the optimisation sample (1000 assemblies, binomial SD 0.0095) is the design yield within 3 SD
+    assert base.predicted_yield == pytest.approx(base.design_yield, abs=0.03)
     again = monte_carlo(D, base.spec, samples=4000, seed=99, step_deg=4.0, orders=())
-    # an independent check of the tolerances found: yield within 3 binomial SDs (0.015) of the target
-    assert np.mean(again.peak_to_peak <= 40 * ARCSEC) == pytest.approx(0.9, abs=0.03)
+    # an independent check of the tolerances found: the design yield (0.913) within 3 binomial SDs (0.014)
+    assert np.mean(again.peak_to_peak <= 40 * ARCSEC) == pytest.approx(base.design_yield, abs=0.014)
+    assert base.converged and "SLSQP converged" in base.message
     dear = allocate(D, tab, spec_rad=40 * ARCSEC, yield_target=0.9, costs={"ring_profile": 10.0}, **FAST)
     # a dearer ring profile gets a looser tolerance and the others tighten to pay for it
     assert dear.tolerances["ring_profile"] > 1.2 * base.tolerances["ring_profile"]
@@ -52,8 +55,28 @@ def test_allocation_meets_yield_and_responds_to_costs():
 def _scaled_start_cost(tab):
     spec = tolerances_from_table(tab, D)
     cal = monte_carlo(D, spec, samples=4000, seed=1, step_deg=4.0, orders=())
-    s = 40 * ARCSEC / np.quantile(cal.peak_to_peak, 0.9)
+    s = 40 * ARCSEC / np.quantile(cal.peak_to_peak, 0.9 + calibration_margin(0.9, 4000, 4000))
     return 3 / (0.006 * s)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_verified_yield_meets_the_target_across_seeds(seed):
+    """With the calibration margin the fresh verification meets the target with ~97.5 % probability
+    per seed; calibrated to the bare target it falls short about half of the time. Six seeds all
+    meeting it: 0.975^6 = 86 % with the margin, 0.5^6 = 1.6 % without (what this test detects)."""
+    tab = {"rod_length": {"tolerance": 0.006}, "ring_profile": {"tolerance": 0.006},
+           "rod_eccentricity": {"tolerance": 0.006}}
+    res = allocate(D, tab, spec_rad=40 * ARCSEC, yield_target=0.9, seed=seed, **FAST)
+    assert VERIFY_CONFIDENCE == 0.975
+    assert res.success and res.verified_yield >= 0.9
+    assert res.converged, res.message  # the noise-matched ftol lets SLSQP converge
+
+
+def test_too_few_verification_samples_for_the_yield_is_an_error():
+    # y = 0.9999, n = 4000: the margin 0.00044 would put the design yield above 1 - 1/n
+    with pytest.raises(ConfigError, match=r"verify_samples=4000: too few to verify yield=0.9999 with 97.5 % "
+                                          r"confidence .* use at least about 95778"):
+        allocate(D, None, spec_rad=60 * ARCSEC, yield_target=0.9999, **FAST)
 
 
 def test_infeasible_budget_is_reported_not_hidden():

@@ -40,3 +40,25 @@ def test_design_sweep_uses_common_random_numbers():
 def test_bad_scheduler_is_a_config_error():
     with pytest.raises(ConfigError, match=r"scheduler='': must be a dask.distributed address"):
         monte_carlo(D, None, samples=10, step_deg=6.0, scheduler="")
+
+
+def test_streamed_run_on_a_cluster_equals_in_process_and_stops_on_a_callback_error():
+    distributed = pytest.importorskip("distributed")
+    from swingdrive.analysis.tolerance import Cancelled
+
+    kw = dict(samples=3000, seed=8, step_deg=4.0, chunk_mib=0.05, store_limit=500, spec_rad=2.9e-4)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False, dashboard_address=None) as cl:
+        with distributed.Client(cl) as client:
+            remote = monte_carlo(D, None, scheduler=client, **kw)
+            calls = []
+
+            def stop(done, total):
+                calls.append(done)
+                raise Cancelled()
+
+            with pytest.raises(Cancelled):
+                monte_carlo(D, None, samples=300_000, seed=8, step_deg=6.0, chunk_mib=0.02, scheduler=client,
+                            callback=stop)
+            assert len(calls) == 1  # stopped at the first chunk, the queued tasks cancelled
+    # bitwise: same blocks merged in the same order, whichever worker computed them
+    assert remote.streamed and remote.summary() == monte_carlo(D, None, **kw).summary()

@@ -304,3 +304,137 @@ class _nullcontext:
 
     def __exit__(self, *exc):
         return False
+
+
+# --- streamed statistics (bounded memory at any sample count) -----------------------------------
+SPEC60 = 60 * ARCSEC
+
+
+@pytest.mark.parametrize("combine", ["loaded", "rigid"])
+def test_streamed_run_agrees_with_the_stored_run(combine):
+    kw = dict(samples=12_000, seed=5, step_deg=3.0 if combine == "loaded" else 6.0, combine=combine, spec_rad=SPEC60)
+    stored = monte_carlo(D, None, **kw)
+    streamed = monte_carlo(D, None, store_limit=1000, **kw)
+    assert not stored.streamed and streamed.streamed and streamed.peak_to_peak is None
+    a, b = stored.summary(), streamed.summary()
+    assert b["streamed"] and "streamed" not in a
+    for key in [f"{m}_deg" for m in T.METRICS] + [f"orders_{o}" for o in stored.orders]:
+        sa, sb = (a[key], b[key]) if key.endswith("_deg") else (a["orders_deg"][key[7:]], b["orders_deg"][key[7:]])
+        scale = max(abs(sa["mean"]), sa["std"]) or 1.0
+        # Chan's block merge and NumPy's pairwise sum differ by round-off only: 1e-12 of the value
+        assert sb["mean"] == pytest.approx(sa["mean"], rel=1e-12, abs=1e-12 * scale), key
+        assert sb["std"] == pytest.approx(sa["std"], rel=1e-12, abs=1e-15), key
+        assert (sb["min"], sb["max"]) == (sa["min"], sa["max"]), key  # exact: the same numbers
+        w = sb["percentile_resolution"]
+        # HIST_BINS bins over at most 3 pilot spans (pad of one span each side), a pilot span <= the full span
+        assert 0 < w <= (1 + 2 * T.HIST_PAD) * (sa["max"] - sa["min"]) / T.HIST_BINS or sa["max"] == sa["min"]
+        values = np.degrees(stored.metric(key[:-4]) if key.endswith("_deg") else
+                            stored.order_amplitude[:, stored.orders.index(int(key[7:]))])
+        for q, name in T.QUANTILES:
+            # the histogram knows the order statistic x_(ceil qN) within one bin (its bin)
+            assert abs(sb[name] - np.quantile(values, q, method="inverted_cdf")) <= w, (key, name)
+            # the bootstrap interval's ends are order statistics too: each within one bin
+            assert np.all(np.abs(np.subtract(sb[f"{name}_ci"], sa[f"{name}_ci"])) <= w), (key, name)
+    assert (b["yield"], b["yield_ci"]) == (a["yield"], a["yield_ci"])  # counted exactly: equal
+    if combine == "rigid":
+        assert b["jam_fraction"] == a["jam_fraction"]
+    assert streamed.info["histogram_passes"] == 1
+
+
+def test_streamed_summary_is_identical_across_chunkings_and_threads(monkeypatch):
+    kw = dict(samples=6000, seed=2, step_deg=4.0, spec_rad=SPEC60, store_limit=100)
+    ref = monte_carlo(D, None, **kw).summary()
+    small = monte_carlo(D, None, chunk_mib=0.02, **kw)  # one block per chunk
+    assert small.info["chunks"] > 20
+    assert small.summary() == ref  # bitwise: blocks merged in block order whatever the chunks
+    from swingdrive.analysis import distributed
+
+    monkeypatch.setattr(distributed, "in_process_workers", lambda: 1)  # chunks one after another
+    assert monte_carlo(D, None, **kw).summary() == ref
+
+
+def test_streamed_percentile_beyond_the_pilot_range_takes_an_exact_second_pass(monkeypatch):
+    # HIST_PAD = -0.45: bins over the middle 10 % of the pilot's range only, so p95 and p99 overflow
+    monkeypatch.setattr(T, "HIST_PAD", -0.45)
+    seen = []
+    kw = dict(samples=6000, seed=2, step_deg=4.0)
+    res = monte_carlo(D, None, store_limit=100, callback=lambda d, t: seen.append((d, t)), **kw)
+    assert res.info["histogram_passes"] == 2
+    assert seen[-1] == (12_000, 12_000)  # progress counts both passes
+    values = np.degrees(monte_carlo(D, None, **kw).peak_to_peak)
+    s = res.summary()["peak_to_peak_deg"]
+    assert s["percentile_resolution"] == pytest.approx((values.max() - values.min()) / T.HIST_BINS, rel=1e-6)
+    for q, name in T.QUANTILES:  # the second pass spans [min, max]: every percentile within one bin
+        assert abs(s[name] - np.quantile(values, q, method="inverted_cdf")) <= s["percentile_resolution"]
+
+
+def test_streamed_result_refuses_what_it_did_not_keep(tmp_path):
+    res = monte_carlo(D, None, samples=600, seed=1, step_deg=6.0, store_limit=300, spec_rad=SPEC60)
+    with pytest.raises(ConfigError, match=r"metric='rms': the per-assembly values of this run were not kept "
+                                          r"\(samples=600 > store_limit=300\); pass csv="):
+        res.metric("rms")
+    with pytest.raises(ConfigError, match=r"write_csv: the per-assembly values"):
+        res.write_csv(tmp_path / "x.csv")
+    with pytest.raises(ConfigError, match=r"spec=0.0001 rad: this streamed run counted its yield for "
+                                          r"spec=0.000290888 rad only; pass spec_rad=0.0001 to monte_carlo"):
+        res.yield_at(1e-4)
+    counts, edges = res.histogram(bins=50)
+    assert counts.sum() == 600 and counts.size <= 50 and edges.size == counts.size + 1  # nothing overflowed
+    with pytest.raises(ConfigError, match=r"store_limit=0: must be an integer >= 1"):
+        monte_carlo(D, None, samples=10, store_limit=0)
+
+
+def test_csv_rows_are_streamed_in_assembly_order_in_both_modes(tmp_path):
+    kw = dict(samples=1100, seed=3, step_deg=6.0, chunk_mib=0.02)  # 5 chunks, the last one partial
+    stored = monte_carlo(D, None, csv=tmp_path / "a.csv", **kw)
+    monte_carlo(D, None, csv=tmp_path / "b.csv", store_limit=500, **kw)
+    stored.write_csv(tmp_path / "c.csv")
+    a = (tmp_path / "a.csv").read_bytes()
+    assert a == (tmp_path / "b.csv").read_bytes() == (tmp_path / "c.csv").read_bytes()
+    rows = a.decode().splitlines()
+    assert len(rows) == 1101 and [int(r.split(",")[0]) for r in rows[1:]] == list(range(1100))
+    assert float(rows[258].split(",")[1]) == pytest.approx(stored.peak_to_peak[257] / ARCSEC, rel=1e-5)  # 6 digits
+
+
+# --- progress callback and cancelling -------------------------------------------------------------
+def test_callback_reports_every_chunk_and_the_total():
+    seen = []
+    res = monte_carlo(D, None, samples=1000, seed=1, step_deg=6.0, chunk_mib=0.02, callback=lambda d, t: seen.append((d, t)))
+    assert len(seen) == res.info["chunks"] == 4
+    assert [d for d, _ in seen] == sorted(d for d, _ in seen) and seen[-1] == (1000, 1000)
+    assert {t for _, t in seen} == {1000}
+    with pytest.raises(ConfigError, match=r"callback=3: must be callable as callback\(done, total\)"):
+        monte_carlo(D, None, samples=10, callback=3)
+
+
+@pytest.mark.parametrize("error", [T.Cancelled, KeyError])
+def test_an_exception_from_the_callback_stops_the_run_promptly(monkeypatch, error):
+    from swingdrive.analysis import distributed
+
+    evaluated = []
+    real = T.evaluate_chunk
+    monkeypatch.setattr(T, "evaluate_chunk", lambda *a: (evaluated.append(a[3]), real(*a))[1])
+
+    def stop(done, total):
+        raise error("stop")
+
+    with pytest.raises(error):
+        monte_carlo(D, None, samples=200 * BLOCK, seed=1, step_deg=6.0, chunk_mib=0.02, callback=stop)
+    # 200 chunks of one block; the stop comes after the first: only the chunks already in flight ran
+    assert 1 <= len(evaluated) <= 1 + distributed.IN_FLIGHT_PER_WORKER * distributed.in_process_workers()
+
+
+def test_exact_model_calls_back_per_assembly():
+    pytest.importorskip("swingdrive.te.exact")
+    seen = []
+    monte_carlo(D, None, samples=2, seed=1, model="exact", step_deg=6.0, callback=lambda d, t: seen.append((d, t)))
+    assert seen == [(1, 2), (2, 2)]
+
+
+def test_cli_streams_above_the_store_limit(tmp_path, capsys):
+    rc = main(["tolerance", "--samples", "3e3", "--store-limit", "1e3", "--step-deg", "6", "--spec-arcsec", "60",
+               "--json", "--plot", str(tmp_path / "p.png")])
+    out = json.loads(capsys.readouterr().out)
+    assert rc == 0 and out["samples"] == 3000 and out["streamed"]
+    assert out["peak_to_peak_deg"]["percentile_resolution"] > 0 and 0 < out["yield"] < 1
+    assert (tmp_path / "p.png").read_bytes()[:4] == b"\x89PNG"

@@ -8,17 +8,21 @@
 - :mod:`~swingdrive.analysis.distributed`: the same studies on a dask.distributed cluster.
 """
 
-from swingdrive.analysis.tolerance import (
-    ToleranceResult,
-    ToleranceSpec,
-    default_tolerance_table,
-    distribution_summary,
-    linear_te,
-    monte_carlo,
-    quantile_ci,
-    tolerances_from_table,
-    yield_estimate,
-)
+import importlib
+
+_LAZY = {  # public name -> submodule; loaded on first use so that importing a light submodule
+    # (swingdrive.analysis.defaults, for the CLI) does not pull in SciPy
+    name: "swingdrive.analysis.tolerance"
+    for name in ("ToleranceResult", "ToleranceSpec", "default_tolerance_table", "distribution_summary", "linear_te",
+                 "monte_carlo", "quantile_ci", "tolerances_from_table", "yield_estimate")
+}
+
+
+def __getattr__(name):
+    if name in _LAZY:
+        return getattr(importlib.import_module(_LAZY[name]), name)
+    raise AttributeError(f"module 'swingdrive.analysis' has no attribute {name!r}")
+
 
 __all__ = [
     "ToleranceResult", "ToleranceSpec", "default_tolerance_table", "distribution_summary", "linear_te",

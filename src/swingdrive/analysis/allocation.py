@@ -27,6 +27,17 @@ optimum would fall a little short on new drives (the optimiser exploits that sam
 the overall scale is then calibrated on a second, larger independent sample, and a third, fresh
 Monte Carlo verifies the yield of the tolerances found, with its confidence interval: the honest
 figure to quote.
+
+Calibrating to the target yield itself would leave the verification below the target half of
+the time: the calibration sample's quantile and the verification's yield each carry binomial
+noise, of standard deviations ``sqrt(y (1 - y) / n_cal)`` and ``sqrt(y (1 - y) / n_verify)``. The
+tolerances are therefore designed for the yield plus a margin,
+
+    y_design = y + z sqrt(y (1 - y) (1 / n_cal + 1 / n_verify)),   z = Phi^-1(VERIFY_CONFIDENCE),
+
+so that the fresh verification meets ``y`` with probability :data:`VERIFY_CONFIDENCE` (the
+difference "verified - y" is then normal with mean ``z`` times its standard deviation). The margin
+is reported; it shrinks as ``1 / sqrt(n)``, so more verification samples buy looser tolerances.
 """
 
 from __future__ import annotations
@@ -35,7 +46,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy import optimize
+from scipy import optimize, stats
 
 from swingdrive.analysis.tolerance import (
     DEFAULT_STEP_DEG,
@@ -50,15 +61,16 @@ from swingdrive.analysis.tolerance import (
     tolerances_from_table,
 )
 from swingdrive.config import require_number
+from swingdrive.analysis.defaults import DEFAULT_OPT_SAMPLES, DEFAULT_VERIFY_SAMPLES
 from swingdrive.exceptions import ConfigError
 
-DEFAULT_OPT_SAMPLES = 4000  # assemblies in the optimisation sample: its p95 is within ~1.5 % (95 %
-# interval), fine enough to place the optimum; the verification run gives the quotable yield
-DEFAULT_VERIFY_SAMPLES = 20_000  # fresh assemblies for the verification: yield known to +-0.3 % at 95 %
 DEFAULT_BOUNDS_FACTOR = 10.0  # a tolerance may move a decade either way from the drawing's value
 FD_STEP = 1e-3  # finite-difference step in log t: 0.1 % changes, larger than the kinks of the quantile
-MAX_ITER = 40  # SLSQP iterations: on the paper drive the cost settles within 0.1 % in ~15
-FTOL = 1e-4  # relative cost change at which SLSQP stops: below what a 4000-assembly sample resolves
+MAX_ITER = 100  # SLSQP iterations: on the paper drive it converges in ~30; the rest is headroom
+FTOL = 1e-3  # relative cost change at which SLSQP stops: 0.1 %, below the ~1.5 % by which the noise of
+# a 4000-assembly quantile moves the optimum (a tighter ftol only chases that noise: measured, 1e-4
+# never converges within 200 iterations on the paper drive, the cost wandering by 0.5 %)
+VERIFY_CONFIDENCE = 0.975  # probability that the fresh verification meets the target yield
 
 
 @dataclass
@@ -72,6 +84,9 @@ class AllocationResult:
     cost : float, ``sum c_k / t_k``; ``initial_cost`` the same for the starting tolerances
     predicted_yield : float, on the optimisation sample
     verified_yield, verified_ci : yield of a fresh Monte Carlo and its Wilson interval
+    design_yield, margin : the yield the tolerances are calibrated for, ``yield_target + margin``
+    success : the budget is met within the bounds (False: the tightest tolerances are returned)
+    converged : SLSQP met its convergence test; ``message`` says how it stopped
     """
 
     spec_rad: float
@@ -89,6 +104,9 @@ class AllocationResult:
     success: bool
     message: str
     evaluations: int
+    design_yield: float = float("nan")
+    margin: float = 0.0
+    converged: bool = False
     info: dict = field(default_factory=dict)
 
     def to_dict(self) -> dict:
@@ -104,9 +122,13 @@ class AllocationResult:
             "verified_yield": self.verified_yield,
             "verified_yield_ci": list(self.verified_ci),
             "verify_samples": self.verify_samples,
+            "design_yield": self.design_yield,
+            "margin": self.margin,
             "success": self.success,
+            "converged": self.converged,
             "message": self.message,
             "evaluations": self.evaluations,
+            "optimizer": dict(self.info.get("slsqp", {})),
         }
 
 
@@ -129,7 +151,8 @@ def allocate(design, tolerances: ToleranceSpec | dict | None = None, *, spec_rad
         Assemblies of the optimisation sample (fixed random streams, seed ``seed``).
     verify_samples : int
         Assemblies of the calibration (seed ``seed + 1``) and of the verification run (seed
-        ``seed + 2``), each independent of the optimisation sample.
+        ``seed + 2``), each independent of the optimisation sample. They set the calibration
+        margin (module docstring); it must leave the design yield below ``1 - 1 / verify_samples``.
     model : {"linear", "paper"}
     combine : {"loaded", "rigid"}
     step_deg : float
@@ -172,6 +195,15 @@ def allocate(design, tolerances: ToleranceSpec | dict | None = None, *, spec_rad
         cost_f[g] = c
     c_vec = np.array([cost_f[g] for g in groups])
     t0 = np.array([spec.group_tolerance(g) for g in groups])
+    margin = calibration_margin(yield_target, verify_samples, verify_samples)
+    level = yield_target + margin  # the quantile level the tolerances are designed for
+    if level > 1.0 - 1.0 / verify_samples:
+        # smallest n with y + a / sqrt(n) + 1 / n <= 1, a = z sqrt(2 y (1 - y)): a quadratic in 1 / sqrt(n)
+        a = _z() * math.sqrt(2 * yield_target * (1 - yield_target))
+        need = math.ceil(1.0 / ((-a + math.sqrt(a * a + 4 * (1 - yield_target))) / 2) ** 2)
+        raise ConfigError(f"verify_samples={verify_samples}: too few to verify yield={yield_target:g} with "
+                          f"{100 * VERIFY_CONFIDENCE:g} % confidence (the calibration margin {margin:.3g} leaves no room "
+                          f"below 1); use at least about {need}")
 
     # fixed draws (common random numbers) and the unscaled evaluator in the draw layout
     base = linear_te(design, None, model=model, combine=combine, orders=(), wg_orders=spec.wg_orders,
@@ -188,7 +220,7 @@ def allocate(design, tolerances: ToleranceSpec | dict | None = None, *, spec_rad
         s = unit_scale * np.array([factors.get(g, 1.0) for g in group_of_col])
         evaluations[0] += 1
         p2p = base.scaled(s, rows=cols).metrics(z if draws is None else draws)["peak_to_peak"]
-        return p2p if values else float(np.quantile(p2p, yield_target))
+        return p2p if values else float(np.quantile(p2p, level))
 
     lo, hi = np.log(t0 / bounds_factor), np.log(t0 * bounds_factor)
     q0 = quantile_p2p(t0)
@@ -202,18 +234,16 @@ def allocate(design, tolerances: ToleranceSpec | dict | None = None, *, spec_rad
     def cost_grad(y):
         return -c_vec * np.exp(-y)
 
-    def margin(y):  # >= 0 when the yield is met
+    def constraint(y):  # >= 0 when the design yield is met
         return np.array([log_spec - math.log(quantile_p2p(np.exp(y)))])
 
     scale0 = cost(np.log(t0))  # the objective is normalised so that SLSQP's ftol is relative
     sol = optimize.minimize(lambda y: cost(y) / scale0, y_start, jac=lambda y: cost_grad(y) / scale0,
-                            method="SLSQP", bounds=list(zip(lo, hi)), constraints=[{"type": "ineq", "fun": margin}],
+                            method="SLSQP", bounds=list(zip(lo, hi)), constraints=[{"type": "ineq", "fun": constraint}],
                             options={"maxiter": MAX_ITER, "eps": FD_STEP, "ftol": FTOL})
     y = np.clip(sol.x, lo, hi)
     # land on the constraint: rescale (homogeneity), clipped to the bounds
     y = _rescale(y, quantile_p2p, spec_rad, lo, hi)
-    p2p_opt = quantile_p2p(np.exp(y), values=True)
-    predicted = float(np.mean(p2p_opt <= spec_rad))
     # calibrate the overall scale on an independent, larger sample: the optimum is tuned to its own
     # sample and would fall a little short on new drives (a winner's curse of ~1 % in yield)
     cal_z = draw_assemblies(spec, seed + 1, 0, verify_samples, layout="draws")
@@ -221,19 +251,37 @@ def allocate(design, tolerances: ToleranceSpec | dict | None = None, *, spec_rad
     t = np.exp(y)
     q = quantile_p2p(t, draws=cal_z)
     feasible = q <= spec_rad * (1 + 1e-9)
+    predicted = float(np.mean(quantile_p2p(t, values=True) <= spec_rad))
     tol = {g: float(t[k]) for k, g in enumerate(groups)}
     allocated = spec.with_group_tolerances(tol)
     check = monte_carlo(design, allocated, samples=verify_samples, seed=seed + 2, model=model, combine=combine,
                         step_deg=step_deg, orders=())
     ver = check.yield_at(spec_rad)
+    converged = bool(sol.success)
+    how = (f"SLSQP converged in {sol.nit} iterations (cost change < {100 * FTOL:g} %)" if converged else
+           f"SLSQP did not converge ({sol.message}, status {sol.status}, {sol.nit} iterations): the tolerances "
+           f"meet the budget, a cheaper allocation may exist")
     if not feasible:
         msg = (f"the budget cannot be met within bounds_factor={bounds_factor:g}: at the tightest tolerances the "
-               f"{yield_target:.4g}-quantile of peak-to-peak is {math.degrees(q) * 3600:.4g} arcsec")
+               f"{level:.4g}-quantile of peak-to-peak is {math.degrees(q) * 3600:.4g} arcsec")
     else:
-        msg = "optimum found" if sol.success else f"SLSQP stopped ({sol.message}); the tolerances meet the budget"
+        msg = ("optimum found; " if converged else "") + how
+    info = {"slsqp": {"converged": converged, "status": int(sol.status), "message": str(sol.message),
+                      "iterations": int(sol.nit), "ftol": FTOL, "maxiter": MAX_ITER}}
     return AllocationResult(spec_rad, float(yield_target), tol, cost_f, cost(y), {g: float(v) for g, v in zip(groups, t0)},
                             cost(np.log(t0)), predicted, ver["yield"], ver["ci"], verify_samples, allocated,
-                            bool(feasible), msg, evaluations[0], {"slsqp": {"nit": int(sol.nit), "status": int(sol.status)}})
+                            bool(feasible), msg, evaluations[0], level, margin, converged, info)
+
+
+def _z() -> float:
+    return float(stats.norm.ppf(VERIFY_CONFIDENCE))
+
+
+def calibration_margin(yield_target: float, calibration_samples: int, verify_samples: int) -> float:
+    """Yield margin so that a fresh verification of ``verify_samples`` meets ``yield_target`` with
+    probability :data:`VERIFY_CONFIDENCE`: ``z sqrt(y (1 - y) (1 / n_cal + 1 / n_verify))``."""
+    y = yield_target
+    return _z() * math.sqrt(y * (1 - y) * (1.0 / calibration_samples + 1.0 / verify_samples))
 
 
 def _rescale(y, quantile, spec_rad, lo, hi):

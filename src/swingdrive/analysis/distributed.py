@@ -15,14 +15,16 @@ development machine: 0.47 s against 0.59 s for 1e5 assemblies). BLAS threads are
 threadpoolctl when it is installed, else through the OpenBLAS bundled with NumPy; when neither
 is possible the chunks run one after another. The numbers are the same either way. With
 ``scheduler="tcp://host:8786"`` (or a ``distributed.Client``) the precomputed influence matrices
-are scattered once to every worker and the chunks are submitted as tasks.
+are scattered once to every worker and the chunks are submitted as tasks. Either way only a few
+chunks per worker are in flight at a time, so a run of any size holds a bounded number of chunk
+results, and a progress callback that raises stops it within about one chunk.
 """
 
 from __future__ import annotations
 
+import itertools
 import os
-from concurrent.futures import ThreadPoolExecutor
-from concurrent.futures import as_completed as as_completed_threads
+from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
 from contextlib import contextmanager
 
 from swingdrive.exceptions import ConfigError
@@ -102,9 +104,18 @@ def in_process_workers() -> int:
         return max(1, os.cpu_count() or 1)
 
 
+IN_FLIGHT_PER_WORKER = 2  # chunks queued per worker: one running, one ready, so no worker waits, and
+# on a stop (an exception from on_result) at most this many chunks per worker are still computed
+
+
 def map_chunks(evaluator, spec, seed: int, bounds, *, scheduler=None, progress: bool = False,
                workers: int | None = None, on_result=None) -> list:
     """Metrics of every chunk ``(start, stop)`` in ``bounds``, in that order.
+
+    Chunks are submitted a few at a time (:data:`IN_FLIGHT_PER_WORKER` per worker), not all at
+    once: memory stays bounded by the chunks in flight, and an exception raised by ``on_result``
+    (a cancelled run) stops the submission at once; the exception propagates once the chunks
+    already running have finished (about one chunk's time) and the queued ones are cancelled.
 
     Parameters
     ----------
@@ -121,51 +132,90 @@ def map_chunks(evaluator, spec, seed: int, bounds, *, scheduler=None, progress: 
     workers : int, optional
         In-process threads (default :func:`in_process_workers`); 1 runs the chunks in order.
     on_result : callable, optional
-        ``on_result(k, metrics)`` receives chunk ``k`` as soon as it is done, and the returned
-        list holds ``None`` instead (so that a large run never holds its results twice).
+        ``on_result(k, metrics)`` receives chunk ``k`` as soon as it is done (in the calling
+        thread, in completion order), and the returned list holds ``None`` instead (so that a
+        large run never holds its results twice).
     """
     keep = (lambda k, r: r) if on_result is None else (lambda k, r: on_result(k, r))
     from swingdrive.analysis.tolerance import _progress_bar
 
     total = sum(b - a for a, b in bounds)
+    out = [None] * len(bounds)
     with _progress_bar(total, progress, "Monte Carlo") as bar:
+        def take(k, result):
+            out[k] = keep(k, result)
+            bar.update(bounds[k][1] - bounds[k][0])
+
         if scheduler is None:
             workers = in_process_workers() if workers is None else int(workers)
             if workers > 1 and len(bounds) > 1:
                 with single_threaded_blas() as limited:
                     if limited:
-                        out = [None] * len(bounds)
-                        with ThreadPoolExecutor(workers) as pool:
-                            futures = {pool.submit(_run, evaluator, spec, seed, a, b): k
-                                       for k, (a, b) in enumerate(bounds)}
-                            for fut in as_completed_threads(futures):
-                                k = futures[fut]
-                                out[k] = keep(k, fut.result())
-                                bar.update(bounds[k][1] - bounds[k][0])
+                        _threads(evaluator, spec, seed, bounds, workers, take)
                         return out
-            out = []
             for k, (a, b) in enumerate(bounds):
-                out.append(keep(k, _run(evaluator, spec, seed, a, b)))
-                bar.update(b - a)
+                take(k, _run(evaluator, spec, seed, a, b))
             return out
-        from distributed import as_completed
-
         client, owned = _client_for(scheduler)
         try:
             with client.as_current():
-                ev, sp = client.scatter([evaluator, spec], broadcast=True)
-                futures = [client.submit(_run, ev, sp, seed, a, b, pure=False) for a, b in bounds]
-                index = {f.key: k for k, f in enumerate(futures)}
-                out = [None] * len(futures)
-                for fut in as_completed(futures):
-                    k = index[fut.key]
-                    out[k] = keep(k, fut.result())
-                    fut.release()
-                    bar.update(bounds[k][1] - bounds[k][0])
-                return out
+                _dask(client, evaluator, spec, seed, bounds, take)
+            return out
         finally:
             if owned:
                 client.close()
+
+
+def _threads(evaluator, spec, seed, bounds, workers, take):
+    """Chunks on a thread pool, a bounded number in flight; ``take(k, result)`` in this thread."""
+    pool = ThreadPoolExecutor(workers)
+    pending = {}
+    todo = iter(enumerate(bounds))
+    try:
+        def submit(n):
+            for k, (a, b) in itertools.islice(todo, n):
+                pending[pool.submit(_run, evaluator, spec, seed, a, b)] = k
+
+        submit(IN_FLIGHT_PER_WORKER * workers)
+        while pending:
+            finished, _ = wait(pending, return_when=FIRST_COMPLETED)
+            for fut in finished:
+                k = pending.pop(fut)
+                take(k, fut.result())
+            submit(len(finished))
+    finally:  # on an exception: drop the queued chunks, wait for the running ones (< one chunk each)
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _dask(client, evaluator, spec, seed, bounds, take):
+    """Chunks as dask tasks, a bounded number in flight (per worker thread of the cluster)."""
+    from distributed import as_completed
+
+    ev, sp = client.scatter([evaluator, spec], broadcast=True)
+    threads = max(1, sum(client.nthreads().values()))
+    todo = iter(enumerate(bounds))
+    pending = {}  # future key -> (chunk index, future)
+
+    def submit(n):
+        futs = []
+        for k, (a, b) in itertools.islice(todo, n):
+            f = client.submit(_run, ev, sp, seed, a, b, pure=False)
+            pending[f.key] = (k, f)
+            futs.append(f)
+        return futs
+
+    queue = as_completed(submit(IN_FLIGHT_PER_WORKER * threads))
+    try:
+        for fut in queue:
+            k, _ = pending.pop(fut.key)
+            take(k, fut.result())
+            fut.release()
+            for f in submit(1):
+                queue.add(f)
+    except BaseException:  # a stop: the tasks still queued or running are cancelled
+        queue.clear()
+        client.cancel([f for _, f in pending.values()])
+        raise
 
 
 def monte_carlo_sweep(designs, tolerances=None, *, scheduler=None, **kwargs) -> list:

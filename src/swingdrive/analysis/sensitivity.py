@@ -39,12 +39,11 @@ from swingdrive.analysis.tolerance import (
     linear_te,
     tolerances_from_table,
 )
+from swingdrive.analysis.defaults import DEFAULT_SOBOL_SAMPLES
 from swingdrive.exceptions import ConfigError
 from swingdrive.te.api import transmission_error
 from swingdrive.te.errors import ERROR_GROUPS, ERROR_KEYS, ErrorSet, paper_errors
 
-DEFAULT_SOBOL_SAMPLES = 1024  # base samples N (a power of 2): the 95 % intervals of S1 and ST are
-# then about +-0.03 on the paper drive, enough to rank six groups
 DEFAULT_RESAMPLES = 200  # bootstrap resamples of SALib's confidence intervals
 EVAL_ROWS = 16384  # model evaluations per chunk: bounded memory for any sample size
 

@@ -38,7 +38,9 @@ amplitudes (a projection on ``cos``/``sin`` of the ring angle) are linear or qua
 draws and cost ``n_params^2`` per assembly, so only the peak-to-peak and max |TE| need the full
 ``(n, n_phi)`` product. For ``rigid`` the product is taken against the per-tooth tensor of the
 driving (and, for the jam check, returning) teeth, and the maximum over driving teeth is taken
-per angle. Chunks are sized from a memory budget, so memory is bounded whatever the sample count.
+per angle. Chunks are sized from a memory budget; above ``store_limit`` assemblies the
+per-assembly results are not kept either but folded into exact, mergeable accumulators and a
+fine histogram (:class:`StreamStats`), so memory is bounded whatever the sample count.
 
 Reproducibility
 ---------------
@@ -56,7 +58,6 @@ eccentricities; order ``Zk``: the ring's tooth spaces).
 
 from __future__ import annotations
 
-import csv
 import math
 import sys
 from dataclasses import dataclass, field, replace
@@ -65,6 +66,7 @@ import numpy as np
 from scipy import stats
 
 from swingdrive.config import as_table, check_keys, require_number
+from swingdrive.analysis.defaults import DEFAULT_SAMPLES
 from swingdrive.exceptions import ConfigError
 from swingdrive.te.api import influence_matrix, ring_revolution, transmission_error
 from swingdrive.te.combine import JAM_TOL_RAD
@@ -76,7 +78,6 @@ NORMAL_SIGMAS = 3.0  # a tolerance is +-3 sigma of a normal process: Cp = 1, 99.
 DEFAULT_TOLERANCE_MM = PAPER_ERROR_MM  # the paper's study condition (Wei 2020, sect. 5): 0.006 mm each
 DEFAULT_DISTRIBUTION = "normal"
 DEFAULT_COST = 1.0  # cost factor c_k [cost unit x mm]: all errors equally expensive unless told
-DEFAULT_SAMPLES = 20_000  # p99 then has a 95 % bootstrap interval of about +-1 % of its value
 DEFAULT_STEP_DEG = 1.0  # [deg] WG step: 2160 points per ring revolution of the paper drive, ~180 per
 # ring tooth space, enough for peak-to-peak within 0.1 % of the 0.5 deg grid (the ~1/n^2 sampling loss)
 BLOCK = 256  # assemblies per random stream: the unit of reproducibility (chunks are whole blocks)
@@ -84,8 +85,9 @@ DEFAULT_CHUNK_MIB = 16.0  # [MiB] per chunk (draws + metrics): ~25 000 assemblie
 # fine-grained enough for a progress bar and for spreading over a cluster
 MAX_CHUNK = 16 * BLOCK  # assemblies per chunk at most (4096, ~25 ms of work): many chunks keep every
 # core busy to the end of a run and the progress bar moving
-PRODUCT_BLOCK_MIB = 8  # [MiB] buffer of one block of the big product: cache-resident, so the max/min
-# reductions read it from cache (measured: 512-2048 rows run the product within 5 % of its peak)
+PRODUCT_BLOCK_MIB = 1.5  # [MiB] buffer of one block of the big product: it stays in a core's L2 cache
+# (2 MiB here) between the product and the max/min reductions (measured on the paper drive, 2160 points:
+# ~90 rows take the reductions from 5.8 to 3.6 ms per 4096 assemblies, the product within 2 % of its peak)
 MODES = ("paper", "linear", "exact")
 MC_COMBINES = ("rigid", "loaded")
 
@@ -189,19 +191,22 @@ class ToleranceSpec:
         width = sum(it.n_draws * (2 if it.polar else 1) for it in self.items)
         z = np.empty((n, width)) if out is None else out
         k = 0
-        for it in self.items:
+        for it in self.items:  # in place where possible: the same numbers as the plain expressions
             m = it.n_draws
             if it.polar:
                 if it.law == "disc":
-                    radius = np.sqrt(rng.random((n, m)))
+                    radius = rng.random((n, m))
+                    np.sqrt(radius, out=radius)
                 else:
                     radius = _scalar_draw(rng, it.law, (n, m))
-                angle = (2.0 * np.pi) * rng.random((n, m))
-                np.multiply(radius, np.cos(angle), out=z[:, k : k + m])
-                np.multiply(radius, np.sin(angle), out=z[:, k + m : k + 2 * m])
+                angle = rng.random((n, m))
+                angle *= 2.0 * np.pi
+                trig = np.cos(angle)
+                np.multiply(radius, trig, out=z[:, k : k + m])
+                np.multiply(radius, np.sin(angle, out=trig), out=z[:, k + m : k + 2 * m])
                 k += 2 * m
             else:
-                z[:, k : k + m] = _scalar_draw(rng, it.law, (n, m))
+                _scalar_draw(rng, it.law, (n, m), out=z[:, k : k + m])
                 k += m
         return z
 
@@ -260,10 +265,15 @@ class ToleranceSpec:
         return {"entries": out, "costs": dict(self.costs)}
 
 
-def _scalar_draw(rng, law, shape):
+def _scalar_draw(rng, law, shape, out=None):
+    x = rng.standard_normal(shape) if law == "normal" else rng.random(shape)
+    if out is None:
+        out = x
     if law == "normal":
-        return rng.standard_normal(shape) / NORMAL_SIGMAS
-    return 2.0 * rng.random(shape) - 1.0
+        return np.divide(x, NORMAL_SIGMAS, out=out)
+    np.multiply(x, 2.0, out=out)
+    out -= 1.0
+    return out
 
 
 def _scalar_from_uniform(law, u):
@@ -469,7 +479,7 @@ class LinearTE:
                 te.min(axis=1, out=lo[a:b])
             lin = z @ self.linear_T
             w = z @ self.gram
-            ms = (w * w).sum(axis=1)
+            ms = np.square(w, out=w).sum(axis=1)  # in place: the bits of (w * w).sum(axis=1), no temporary
             mean = lin[:, 0]
             c, s = lin[:, 1 : 1 + no], lin[:, 1 + no :]
             jam = None
@@ -502,9 +512,17 @@ class LinearTE:
 
     @property
     def block_rows(self) -> int:
-        """Rows per product block: the buffer stays near :data:`PRODUCT_BLOCK_MIB` (cache-sized)."""
+        """Rows per product block: the buffer stays within :data:`PRODUCT_BLOCK_MIB` (cache-sized).
+
+        A power of two dividing :data:`BLOCK` (or a multiple of it): chunks start on whole blocks,
+        so an assembly meets the same product call whatever the chunking, and the BLAS (whose
+        kernels may round differently at other block edges) gives it the same bits.
+        """
         per_row = 8 * (self.main_T.shape[1] + (0 if self.ret_T is None else self.ret_T.shape[1]))
-        return int(max(16, min(4096, PRODUCT_BLOCK_MIB * 2**20 // per_row)))
+        rows = max(16, int(PRODUCT_BLOCK_MIB * 2**20) // per_row)
+        if rows >= BLOCK:
+            return int(min(4096, rows // BLOCK * BLOCK))
+        return 1 << (rows.bit_length() - 1)
 
 
 def default_orders(design) -> tuple:
@@ -686,17 +704,25 @@ def _concat(parts):
 
 # --- results and statistics ------------------------------------------------------------------------
 METRICS = ("peak_to_peak", "max_abs", "rms", "mean")
+QUANTILES = ((0.50, "p50"), (0.95, "p95"), (0.99, "p99"))  # the percentiles every summary reports
+DEFAULT_CONFIDENCE = 0.95
+
+
+class Cancelled(Exception):
+    """Raised by a progress ``callback`` of :func:`monte_carlo` to stop a run (any exception does)."""
 
 
 @dataclass
 class ToleranceResult:
-    """Metrics of every simulated assembly [rad] and the settings that produced them.
+    """Metrics of the simulated assemblies [rad] and the settings that produced them.
 
     Attributes
     ----------
-    peak_to_peak, max_abs, rms, mean : ndarray (samples,) [rad]
-    orders : tuple of int; order_amplitude : ndarray (samples, n_orders) [rad]
+    peak_to_peak, max_abs, rms, mean : ndarray (samples,) [rad], or None when streamed
+    orders : tuple of int; order_amplitude : ndarray (samples, n_orders) [rad], or None when streamed
     jam : ndarray of bool (samples,) or None: ``rigid`` only, an assembly jams at some angle.
+    stats : StreamStats or None: the mergeable accumulators of a streamed run (``samples`` above
+        ``store_limit``), which then replace the per-assembly arrays.
     """
 
     model: str
@@ -704,32 +730,74 @@ class ToleranceResult:
     samples: int
     seed: int
     orders: tuple
-    peak_to_peak: np.ndarray
-    max_abs: np.ndarray
-    rms: np.ndarray
-    mean: np.ndarray
-    order_amplitude: np.ndarray
+    peak_to_peak: np.ndarray | None
+    max_abs: np.ndarray | None
+    rms: np.ndarray | None
+    mean: np.ndarray | None
+    order_amplitude: np.ndarray | None
     jam: np.ndarray | None
     spec: ToleranceSpec
     info: dict = field(default_factory=dict)
+    stats: "StreamStats | None" = None
+
+    @property
+    def streamed(self) -> bool:
+        """True when only the accumulators were kept (no per-assembly arrays)."""
+        return self.stats is not None
+
+    def _not_stored(self, what):
+        return ConfigError(f"{what}: the per-assembly values of this run were not kept (samples={self.samples} > "
+                           f"store_limit={self.info.get('store_limit')}); pass csv= to monte_carlo to keep every row, "
+                           f"or a larger store_limit")
 
     def metric(self, name: str) -> np.ndarray:
         _choice("metric", name, METRICS)
+        if self.streamed:
+            raise self._not_stored(f"metric={name!r}")
         return getattr(self, name)
 
-    def yield_at(self, spec_rad: float, confidence: float = 0.95) -> dict:
-        """``P(peak_to_peak <= spec)`` with a Wilson interval; see :func:`yield_estimate`."""
-        return yield_estimate(self.peak_to_peak, spec_rad, confidence)
+    def yield_at(self, spec_rad: float, confidence: float = DEFAULT_CONFIDENCE) -> dict:
+        """``P(peak_to_peak <= spec)`` with a Wilson interval; see :func:`yield_estimate`.
 
-    def summary(self, spec_rad: float | None = None, confidence: float = 0.95) -> dict:
-        """Statistics in degrees: ``{"samples", "peak_to_peak_deg": {...}, "max_abs_deg": {...}, ...}``."""
+        A streamed run counted the yield for the ``spec_rad`` given to :func:`monte_carlo` only.
+        """
+        if not self.streamed:
+            return yield_estimate(self.peak_to_peak, spec_rad, confidence)
+        spec_rad = _check_spec(spec_rad)
+        _check_confidence(confidence)
+        counted = self.stats.spec_rad
+        if counted is None or not math.isclose(spec_rad, counted, rel_tol=1e-12, abs_tol=0.0):
+            have = "no spec" if counted is None else f"spec={counted:g} rad only"
+            raise ConfigError(f"spec={spec_rad:g} rad: this streamed run counted its yield for {have}; "
+                              f"pass spec_rad={spec_rad:g} to monte_carlo")
+        return _wilson(self.stats.within, self.stats.n, confidence)
+
+    def summary(self, spec_rad: float | None = None, confidence: float = DEFAULT_CONFIDENCE) -> dict:
+        """Statistics in degrees: ``{"samples", "peak_to_peak_deg": {...}, "max_abs_deg": {...}, ...}``.
+
+        ``spec_rad`` defaults to the budget given to :func:`monte_carlo` (if any). A streamed run
+        adds ``"streamed": True`` and, per metric, ``"percentile_resolution"``: the histogram bin
+        width [deg] within which its percentiles and their intervals are known.
+        """
+        if spec_rad is None:
+            spec_rad = self.info.get("spec_rad")
         out = {"samples": self.samples, "seed": self.seed, "model": self.model, "combine": self.combine}
-        for name in METRICS:
-            out[f"{name}_deg"] = distribution_summary(np.degrees(self.metric(name)), confidence)
-        out["orders_deg"] = {str(o): distribution_summary(np.degrees(self.order_amplitude[:, k]), confidence)
-                             for k, o in enumerate(self.orders)}
-        if self.jam is not None:
-            out["jam_fraction"] = float(self.jam.mean())
+        if self.streamed:
+            out["streamed"] = True
+            to_deg = 180.0 / math.pi
+            for j, name in enumerate(METRICS):
+                out[f"{name}_deg"] = self.stats.distribution_summary(j, confidence, to_deg)
+            out["orders_deg"] = {str(o): self.stats.distribution_summary(len(METRICS) + k, confidence, to_deg)
+                                 for k, o in enumerate(self.orders)}
+            if self.stats.jam is not None:
+                out["jam_fraction"] = self.stats.jam / self.stats.n
+        else:
+            for name in METRICS:
+                out[f"{name}_deg"] = distribution_summary(np.degrees(self.metric(name)), confidence)
+            out["orders_deg"] = {str(o): distribution_summary(np.degrees(self.order_amplitude[:, k]), confidence)
+                                 for k, o in enumerate(self.orders)}
+            if self.jam is not None:
+                out["jam_fraction"] = float(self.jam.mean())
         if spec_rad is not None:
             y = self.yield_at(spec_rad, confidence)
             out["spec_arcsec"] = math.degrees(spec_rad) * 3600.0
@@ -738,50 +806,98 @@ class ToleranceResult:
         out.update({k: v for k, v in self.info.items() if k in ("exact_check",)})
         return out
 
+    def histogram(self, name: str = "peak_to_peak", bins: int = 100) -> tuple[np.ndarray, np.ndarray]:
+        """``(counts, edges [rad])`` of a metric's distribution (for plots).
+
+        Stored runs bin the values; streamed runs merge the fine histogram's bins into about
+        ``bins`` (the under/overflow counts of a streamed run, if any, are left out).
+        """
+        if not self.streamed:
+            v = self.metric(name)
+            return np.histogram(v, bins=bins)
+        return self.stats.coarse_histogram(METRICS.index(name), bins)
+
     def write_csv(self, path) -> None:
         """One row per assembly: index and every metric in arc-seconds."""
+        if self.streamed:
+            raise self._not_stored("write_csv")
+        part = {k: getattr(self, k) for k in METRICS}
+        part.update(orders=self.order_amplitude, jam=self.jam)
+        with CsvRows(path, self.orders, self.jam is not None) as out:
+            out.write(0, part)
+
+
+class CsvRows:
+    """Per-assembly rows in arc-seconds, written chunk by chunk (``with CsvRows(path, orders, jam) as w``).
+
+    Columns: ``assembly``, each metric, each order amplitude, and ``jam`` (rigid). Values carry 6
+    significant digits (0.001" on a 60" peak-to-peak: finer than any TE rig resolves).
+    """
+
+    def __init__(self, path, orders, jam: bool):
+        self.path, self.orders, self.jam = path, tuple(orders), bool(jam)
+        self.fh = None
+
+    def __enter__(self):
+        self.fh = open(self.path, "w", newline="")
+        head = ["assembly"] + [f"{m}_arcsec" for m in METRICS] + [f"order_{o}_arcsec" for o in self.orders]
+        if self.jam:
+            head.append("jam")
+        self.fh.write(",".join(head) + "\r\n")  # the csv module's line ending (RFC 4180)
+        return self
+
+    def write(self, start: int, part: dict) -> None:
+        """Rows of assemblies ``start .. start + n - 1`` from one chunk's metrics [rad]."""
         to_as = 180.0 / math.pi * 3600.0
-        with open(path, "w", newline="") as fh:
-            w = csv.writer(fh)
-            head = ["assembly"] + [f"{m}_arcsec" for m in METRICS] + [f"order_{o}_arcsec" for o in self.orders]
-            if self.jam is not None:
-                head.append("jam")
-            w.writerow(head)
-            for i in range(self.samples):
-                row = [i] + [f"{self.metric(m)[i] * to_as:.6g}" for m in METRICS]
-                row += [f"{self.order_amplitude[i, k] * to_as:.6g}" for k in range(len(self.orders))]
-                if self.jam is not None:
-                    row.append(int(self.jam[i]))
-                w.writerow(row)
+        n = part["peak_to_peak"].shape[0]
+        cols = [np.arange(start, start + n, dtype=float)] + [part[m] * to_as for m in METRICS]
+        cols += [part["orders"][:, k] * to_as for k in range(len(self.orders))]
+        fmt = ["%d"] + ["%.6g"] * (len(cols) - 1)
+        if self.jam:
+            cols.append(part["jam"].astype(float))
+            fmt.append("%d")
+        np.savetxt(self.fh, np.column_stack(cols), fmt=fmt, delimiter=",", newline="\r\n")
+
+    def __exit__(self, *exc):
+        self.fh.close()
+        return False
 
 
-def quantile_ci(values, q: float, confidence: float = 0.95) -> tuple[float, float]:
-    """Bootstrap percentile interval of the ``q``-quantile, computed exactly (infinitely many resamples).
+def _bootstrap_ranks(n: int, q: float, confidence: float) -> tuple[int, int, int]:
+    """Ranks (1-based) of the ``q``-quantile and of its exact bootstrap interval in a sample of ``n``.
 
     In a bootstrap resample of size ``N`` the number of values at or below the ``j``-th order
     statistic ``x_(j)`` is Binomial(``N``, ``j/N``); the resample's ``q``-quantile (inverted-CDF
-    definition) is at or below ``x_(j)`` exactly when that count reaches ``ceil(q N)``. So the
-    bootstrap distribution of the quantile is known in closed form and its ``alpha/2`` and
-    ``1 - alpha/2`` points are order statistics: the same interval as the resampling percentile
-    bootstrap, without its resampling noise and in ``O(N log N)`` for any ``N``.
+    definition, rank ``k = ceil(q N)``) is at or below ``x_(j)`` exactly when that count reaches
+    ``k``. So the bootstrap distribution of the quantile is known in closed form and its
+    ``alpha/2`` and ``1 - alpha/2`` points are order statistics.
     """
-    x = np.sort(np.asarray(values, dtype=float))
-    n = x.size
-    if n == 0:
-        return (float("nan"), float("nan"))
     alpha = 1.0 - confidence
     k = max(1, math.ceil(q * n - 1e-12))
     half = int(10 * math.sqrt(n * q * (1 - q)) + 10)
     j = np.arange(max(1, k - half), min(n, k + half) + 1)
     cdf = stats.binom.sf(k - 1, n, j / n)  # P(quantile* <= x_(j))
-    lo = j[np.searchsorted(cdf, alpha / 2.0)] if cdf[-1] >= alpha / 2 else n
+    lo = int(j[np.searchsorted(cdf, alpha / 2.0)]) if cdf[-1] >= alpha / 2 else n
     hi_pos = np.searchsorted(cdf, 1.0 - alpha / 2.0)
-    hi = j[hi_pos] if hi_pos < j.size else n
+    hi = int(j[hi_pos]) if hi_pos < j.size else n
+    return k, lo, hi
+
+
+def quantile_ci(values, q: float, confidence: float = DEFAULT_CONFIDENCE) -> tuple[float, float]:
+    """Bootstrap percentile interval of the ``q``-quantile, computed exactly (infinitely many resamples).
+
+    The interval's ends are order statistics (:func:`_bootstrap_ranks`): the same interval as the
+    resampling percentile bootstrap, without its resampling noise and in ``O(N log N)`` for any ``N``.
+    """
+    x = np.sort(np.asarray(values, dtype=float))
+    if x.size == 0:
+        return (float("nan"), float("nan"))
+    _, lo, hi = _bootstrap_ranks(x.size, q, confidence)
     return float(x[lo - 1]), float(x[hi - 1])
 
 
-def distribution_summary(values, confidence: float = 0.95) -> dict:
-    """Mean, std and the 50/95/99 % points of a sample, with confidence intervals.
+def distribution_summary(values, confidence: float = DEFAULT_CONFIDENCE) -> dict:
+    """Mean, std, min, max and the 50/95/99 % points of a sample, with confidence intervals.
 
     The mean's interval is the normal one (``z sigma / sqrt N``); the percentiles' intervals are
     the exact bootstrap intervals of :func:`quantile_ci`.
@@ -791,28 +907,43 @@ def distribution_summary(values, confidence: float = 0.95) -> dict:
     n = v.size
     mean = float(v.mean())
     std = float(v.std(ddof=1)) if n > 1 else 0.0
-    z = stats.norm.ppf(0.5 + confidence / 2.0)
-    out = {"mean": mean, "std": std, "mean_ci": [mean - z * std / math.sqrt(n), mean + z * std / math.sqrt(n)]}
-    for q, name in ((0.50, "p50"), (0.95, "p95"), (0.99, "p99")):
+    out = _mean_part(n, mean, std, confidence)
+    out.update(min=float(v.min()), max=float(v.max()))
+    for q, name in QUANTILES:
         out[name] = float(np.quantile(v, q))
         out[f"{name}_ci"] = list(quantile_ci(v, q, confidence))
     return out
 
 
-def yield_estimate(peak_to_peak, spec_rad: float, confidence: float = 0.95) -> dict:
+def _mean_part(n, mean, std, confidence):
+    z = stats.norm.ppf(0.5 + confidence / 2.0)
+    half = z * std / math.sqrt(n)
+    return {"mean": mean, "std": std, "mean_ci": [mean - half, mean + half]}
+
+
+def yield_estimate(peak_to_peak, spec_rad: float, confidence: float = DEFAULT_CONFIDENCE) -> dict:
     """Fraction of assemblies with peak-to-peak TE <= ``spec_rad`` [rad], with a Wilson score interval."""
-    spec_rad = require_number(spec_rad, "spec", unit="rad", allow_negative=False)
-    if spec_rad <= 0:
-        raise ConfigError(f"spec={spec_rad:g}: the peak-to-peak TE budget must be positive")
+    spec_rad = _check_spec(spec_rad)
     _check_confidence(confidence)
     v = np.asarray(peak_to_peak)
-    n = v.size
-    p = float(np.count_nonzero(v <= spec_rad)) / n
+    return _wilson(int(np.count_nonzero(v <= spec_rad)), v.size, confidence)
+
+
+def _wilson(count: int, n: int, confidence: float) -> dict:
+    """Yield ``count / n`` with its Wilson score interval (Wilson 1927)."""
+    p = count / n
     z = stats.norm.ppf(0.5 + confidence / 2.0)
     den = 1.0 + z * z / n
     mid = (p + z * z / (2 * n)) / den
     half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
     return {"yield": p, "ci": [max(0.0, mid - half), min(1.0, mid + half)], "samples": n}
+
+
+def _check_spec(spec_rad):
+    spec_rad = require_number(spec_rad, "spec", unit="rad", allow_negative=False)
+    if spec_rad <= 0:
+        raise ConfigError(f"spec={spec_rad:g}: the peak-to-peak TE budget must be positive")
+    return spec_rad
 
 
 def _check_confidence(confidence):
@@ -830,6 +961,160 @@ def _check_seed(seed):
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise ConfigError(f"seed={seed!r}: must be an integer >= 0")
     return int(seed)
+
+
+# --- streamed statistics -----------------------------------------------------------------------------
+STORE_MIB = 256  # [MiB] per-assembly arrays kept at most by default (~5e6 assemblies): above, the run streams
+HIST_BINS = 2**16  # bins of a streamed metric's histogram: ~2e-5 of the range each, far below the
+# sampling error of any percentile (p99 of 5e7 assemblies is known to ~1e-4 of its value)
+HIST_PAD = 1.0  # the histogram spans the pilot's range widened by this many pilot spans on each side
+PILOT_SAMPLES = 16 * BLOCK  # assemblies 0 .. 4095 set the histogram range (p99.98 of the pilot: its max)
+
+
+def _metric_table(part: dict) -> np.ndarray:
+    """One chunk's metrics as columns ``(n, 4 + n_orders)``: METRICS, then the order amplitudes."""
+    return np.column_stack([part[m] for m in METRICS] + [part["orders"]])
+
+
+class StreamStats:
+    """Mergeable accumulators of the per-assembly metrics (columns of :func:`_metric_table`).
+
+    Exact: count, mean and variance (each block of :data:`BLOCK` assemblies reduced on its own,
+    blocks merged in order by Chan, Golub & LeVeque 1979, so the result does not depend on how
+    blocks are grouped into chunks or on which worker computed them), min, max, the yield count
+    for ``spec_rad`` and the jam count. Percentiles come from a histogram of :data:`HIST_BINS`
+    fixed bins on ``[lo, lo + bins * width)`` plus an underflow and an overflow count: a
+    percentile (and its bootstrap interval) is known within one bin width as long as its rank
+    falls inside the bins (:meth:`unresolved`).
+    """
+
+    def __init__(self, lo, width, spec_rad=None, jam=False, bins=HIST_BINS):
+        self.lo, self.width = np.asarray(lo, dtype=float), np.asarray(width, dtype=float)
+        self.bins = int(bins)
+        m = self.lo.size
+        self.n = 0
+        self.mean, self.m2 = np.zeros(m), np.zeros(m)
+        self.min, self.max = np.full(m, np.inf), np.full(m, -np.inf)
+        self.counts = np.zeros((m, self.bins + 2), dtype=np.int64)  # [underflow, bins..., overflow]
+        self.spec_rad = spec_rad
+        self.within = 0
+        self.jam = 0 if jam else None
+        self.next_start = 0
+
+    @classmethod
+    def from_pilot(cls, values, nonnegative, **kw) -> "StreamStats":
+        """Histogram ranges from a pilot sample ``(n, m)``: its range widened by :data:`HIST_PAD` spans.
+
+        A metric that cannot be negative starts at 0 at the lowest; a pilot with no spread gets a
+        range of 1e-6 of its value (or 1e-15 rad) so that the bins have a positive width.
+        """
+        pmin, pmax = values.min(axis=0), values.max(axis=0)
+        span = pmax - pmin
+        pad = np.where(span > 0, HIST_PAD * span, np.maximum(np.abs(pmax) * 1e-6, 1e-15))
+        lo = pmin - pad
+        lo = np.where(nonnegative, np.maximum(lo, 0.0), lo)
+        bins = kw.get("bins", HIST_BINS)
+        return cls(lo, (pmax + pad - lo) / bins, **kw)
+
+    @classmethod
+    def from_range(cls, vmin, vmax, **kw) -> "StreamStats":
+        """Bins spanning exactly ``[vmin, vmax]`` (the second pass, when the first one overflowed)."""
+        bins = kw.get("bins", HIST_BINS)
+        span = np.where(vmax > vmin, vmax - vmin, np.maximum(np.abs(vmax) * 1e-6, 1e-15))
+        return cls(vmin, span * (1.0 + 1e-9) / bins, **kw)  # the 1e-9 keeps vmax in the last bin
+
+    def add(self, start: int, part: dict) -> None:
+        """Merge the metrics of assemblies ``start ..`` (whole blocks; chunks must come in order)."""
+        if start != self.next_start:
+            raise ValueError(f"start={start}: chunks must be merged in order (expected {self.next_start})")
+        v = _metric_table(part)
+        n, m = v.shape
+        self.next_start += n
+        # histogram: one bincount over every column (integer counts: order does not matter)
+        idx = np.floor((v - self.lo) / self.width)
+        idx = np.clip(idx, -1, self.bins).astype(np.int64) + 1 + np.arange(m) * (self.bins + 2)
+        self.counts += np.bincount(idx.ravel(), minlength=m * (self.bins + 2)).reshape(m, -1)
+        np.minimum(self.min, v.min(axis=0), out=self.min)
+        np.maximum(self.max, v.max(axis=0), out=self.max)
+        if self.spec_rad is not None:
+            self.within += int(np.count_nonzero(part["peak_to_peak"] <= self.spec_rad))
+        if self.jam is not None:
+            self.jam += int(np.count_nonzero(part["jam"]))
+        # moments: each block alone, then merged block after block
+        full = n // BLOCK
+        groups = [v[: full * BLOCK].reshape(full, BLOCK, m)] if full else []
+        if n > full * BLOCK:
+            groups.append(v[full * BLOCK :][None])
+        for g in groups:
+            cnt = g.shape[1]
+            mean_b = g.sum(axis=1) / cnt
+            dev = g - mean_b[:, None, :]
+            m2_b = np.einsum("bij,bij->bj", dev, dev)
+            for mb, qb in zip(mean_b, m2_b):
+                if self.n == 0:
+                    self.mean, self.m2 = mb.copy(), qb.copy()
+                else:
+                    tot = self.n + cnt
+                    delta = mb - self.mean
+                    self.mean = self.mean + delta * (cnt / tot)
+                    self.m2 = self.m2 + qb + delta * delta * (self.n * cnt / tot)
+                self.n += cnt
+
+    # --- reading the histogram ---------------------------------------------------------------
+    def value_at_rank(self, j: int, rank: int) -> float | None:
+        """The ``rank``-th smallest value (1-based) of column ``j``, to within one bin width.
+
+        Interpolated in its bin as if the bin's values were evenly spread (midpoint rule); ``None``
+        when the rank falls in the underflow or overflow count.
+        """
+        c = self.counts[j]
+        if rank <= c[0] or rank > self.n - c[-1]:
+            return None
+        cum = np.cumsum(c[1:-1]) + c[0]
+        b = int(np.searchsorted(cum, rank))  # first bin whose cumulative count reaches the rank
+        before = cum[b] - c[1 + b]
+        return float(self.lo[j] + (b + (rank - before - 0.5) / c[1 + b]) * self.width[j])
+
+    def unresolved(self, confidence: float = DEFAULT_CONFIDENCE) -> list:
+        """``(column, percentile name)`` whose rank or interval ranks fall outside the bins."""
+        bad = []
+        for j in range(self.lo.size):
+            for q, name in QUANTILES:
+                if any(self.value_at_rank(j, r) is None for r in _bootstrap_ranks(self.n, q, confidence)):
+                    bad.append((j, name))
+        return bad
+
+    def distribution_summary(self, j: int, confidence: float, scale: float = 1.0) -> dict:
+        """The keys of :func:`distribution_summary` for column ``j`` (times ``scale``), and the resolution."""
+        _check_confidence(confidence)
+        n = self.n
+        std = math.sqrt(self.m2[j] / (n - 1)) if n > 1 else 0.0
+        out = _mean_part(n, float(self.mean[j]) * scale, std * scale, confidence)
+        out.update(min=float(self.min[j]) * scale, max=float(self.max[j]) * scale)
+        for q, name in QUANTILES:
+            k, lo, hi = _bootstrap_ranks(n, q, confidence)
+            vals = [self.value_at_rank(j, r) for r in (k, lo, hi)]
+            if any(v is None for v in vals):
+                raise ConfigError(f"confidence={confidence:g}: the {name} interval of this streamed run reaches "
+                                  f"beyond its histogram range; use confidence=0.95 or store the values")
+            out[name] = vals[0] * scale
+            out[f"{name}_ci"] = [vals[1] * scale, vals[2] * scale]
+        out["percentile_resolution"] = float(self.width[j]) * scale
+        return out
+
+    def coarse_histogram(self, j: int, bins: int) -> tuple[np.ndarray, np.ndarray]:
+        """``(counts, edges)`` of column ``j`` over its occupied bins, merged into about ``bins`` bins."""
+        inner = self.counts[j, 1:-1]
+        used = np.flatnonzero(inner)
+        a, b = (int(used[0]), int(used[-1]) + 1) if used.size else (0, 1)
+        step = max(1, -(-(b - a) // bins))
+        b = a + step * (-(-(b - a) // step))
+        padded = np.zeros(b - a, dtype=np.int64)
+        seg = inner[a : min(b, inner.size)]
+        padded[: seg.size] = seg
+        counts = padded.reshape(-1, step).sum(axis=1)
+        edges = self.lo[j] + self.width[j] * np.arange(a, b + 1, step)
+        return counts, edges
 
 
 # --- direct (per-assembly) evaluation --------------------------------------------------------------
@@ -869,10 +1154,17 @@ def direct_metrics(design, spec: ToleranceSpec, params, *, model="linear", combi
 
 
 # --- the Monte Carlo ---------------------------------------------------------------------------
+def store_limit_default(n_orders: int, rigid: bool) -> int:
+    """Assemblies whose per-assembly arrays fit :data:`STORE_MIB` (8 bytes per metric and order, 1 for jam)."""
+    per_assembly = 8 * (len(METRICS) + n_orders) + (1 if rigid else 0)
+    return int(STORE_MIB * 2**20 // per_assembly)
+
+
 def monte_carlo(design, tolerances: ToleranceSpec | dict | None = None, *, samples: int = DEFAULT_SAMPLES,
                 seed: int = 0, model: str = "linear", combine: str = "loaded", wg_angle=None,
                 step_deg: float = DEFAULT_STEP_DEG, orders=None, chunk_mib: float = DEFAULT_CHUNK_MIB,
-                progress: bool = False, scheduler=None, exact_check: int = 0) -> ToleranceResult:
+                progress: bool = False, scheduler=None, exact_check: int = 0, callback=None,
+                spec_rad: float | None = None, csv=None, store_limit: int | None = None) -> ToleranceResult:
     """Distribution of TE metrics over ``samples`` assemblies built to ``tolerances``.
 
     Parameters
@@ -901,42 +1193,158 @@ def monte_carlo(design, tolerances: ToleranceSpec | dict | None = None, *, sampl
     exact_check : int
         Re-evaluate the first ``exact_check`` assemblies with ``model="exact"`` and store the
         comparison in ``info["exact_check"]`` (first-order models only).
+    callback : callable, optional
+        ``callback(done, total)`` after every chunk (every assembly with ``exact``), in the calling
+        thread. An exception it raises (e.g. :class:`Cancelled`) stops the run within about one
+        chunk per worker and propagates.
+    spec_rad : float, optional
+        Peak-to-peak budget [rad]: the yield is counted during the run (a streamed run can report
+        its yield for this budget only) and is the default of :meth:`ToleranceResult.summary`.
+    csv : path, optional
+        Write one row per assembly (:class:`CsvRows`) as the chunks arrive, in assembly order.
+    store_limit : int, optional
+        Keep per-assembly arrays up to this many samples (default :func:`store_limit_default`,
+        :data:`STORE_MIB` of arrays). Above it the run *streams*: the result keeps mergeable
+        accumulators (:class:`StreamStats`) instead, so memory stays bounded at any sample count;
+        mean, std, min, max and the yield are exact, percentiles known within
+        ``percentile_resolution``. The ``exact`` model always stores.
     """
     samples = _check_samples(samples)
     seed = _check_seed(seed)
     _choice("model", model, MODES)
     _choice("combine", combine, MC_COMBINES)
     exact_check = _check_samples(exact_check, "exact_check") if exact_check else 0
+    if spec_rad is not None:
+        spec_rad = _check_spec(spec_rad)
+    if callback is not None and not callable(callback):
+        raise ConfigError(f"callback={callback!r}: must be callable as callback(done, total)")
+    if store_limit is not None:
+        store_limit = _check_samples(store_limit, "store_limit")
     spec = tolerances if isinstance(tolerances, ToleranceSpec) else tolerances_from_table(tolerances, design)
     phi, full_rev = _grid(design, wg_angle, step_deg)
     if model == "exact":
-        return _monte_carlo_direct(design, spec, samples, seed, model, combine, phi if not full_rev else None,
-                                   step_deg, orders, progress)
+        res = _monte_carlo_direct(design, spec, samples, seed, model, combine, phi if not full_rev else None,
+                                  step_deg, orders, progress, callback)
+        res.info["spec_rad"] = spec_rad
+        if csv is not None:
+            res.write_csv(csv)
+        return res
     evaluator = fast_evaluator(linear_te(design, None if full_rev else phi, model=model, combine=combine,
                                          orders=orders, wg_orders=spec.wg_orders, step_deg=step_deg), spec)
     size = chunk_size(evaluator, chunk_mib)
-    bounds = [(s, min(s + size, samples)) for s in range(0, samples, size)]
-    from swingdrive.analysis.distributed import map_chunks
-
     no = len(evaluator.orders)
-    m = {k: np.empty(samples) for k in METRICS}
-    m["orders"] = np.empty((samples, no))
-    m["jam"] = np.empty(samples, dtype=bool) if combine == "rigid" else None
+    rigid = combine == "rigid"
+    limit = store_limit_default(no, rigid) if store_limit is None else store_limit
+    info = {"chunk_size": size, "step_deg": step_deg if full_rev else None, "store_limit": limit,
+            "spec_rad": spec_rad}
+    run = _ChunkRunner(evaluator, spec, seed, size, scheduler, samples, progress, callback)
+    with run, (CsvRows(csv, evaluator.orders, rigid) if csv is not None else _NoRows()) as rows:
+        if samples <= limit:
+            m = {k: np.empty(samples) for k in METRICS}
+            m["orders"] = np.empty((samples, no))
+            m["jam"] = np.empty(samples, dtype=bool) if rigid else None
 
-    def store(k, part):  # fill the result arrays as chunks arrive: results are never held twice
-        a, b = bounds[k]
-        for key, arr in m.items():
-            if arr is not None:
-                arr[a:b] = part[key]
+            def store(a, b, part):  # fill the result arrays as chunks arrive: results are never held twice
+                for key, arr in m.items():
+                    if arr is not None:
+                        arr[a:b] = part[key]
+                rows.write(a, part)
 
-    map_chunks(evaluator, spec, seed, bounds, scheduler=scheduler, progress=progress, on_result=store)
-    info = {"chunk_size": size, "chunks": len(bounds), "step_deg": step_deg if full_rev else None}
+            run.chunks(0, samples, store)
+            acc = None
+        else:
+            acc = _stream(run, samples, spec_rad, rigid, rows)
+            m = dict.fromkeys(METRICS + ("orders", "jam"))
+            info["histogram_passes"] = run.passes
+    info["chunks"] = run.count
     result = ToleranceResult(model, combine, samples, seed, evaluator.orders, m["peak_to_peak"], m["max_abs"],
-                             m["rms"], m["mean"], m["orders"], m["jam"], spec, info)
+                             m["rms"], m["mean"], m["orders"], m["jam"], spec, info, acc)
     if exact_check:
+        fast = None if acc is None else evaluate_chunk(evaluator, spec, seed, 0, min(exact_check, samples))
         result.info["exact_check"] = exact_comparison(design, spec, result, exact_check,
-                                                      wg_angle=None if full_rev else phi, step_deg=step_deg)
+                                                      wg_angle=None if full_rev else phi, step_deg=step_deg, fast=fast)
     return result
+
+
+def _stream(run, samples, spec_rad, rigid, rows) -> StreamStats:
+    """A streamed run: pilot, histogram ranges, the rest; a second pass if a percentile overflowed."""
+    kw = dict(spec_rad=spec_rad, jam=rigid)
+    pilot_stop = min(samples, PILOT_SAMPLES)
+    pilot = []
+    run.chunks(0, pilot_stop, lambda a, b, part: (pilot.append((a, part)), rows.write(a, part)))
+    values = np.concatenate([_metric_table(p) for _, p in pilot])
+    nonnegative = np.arange(values.shape[1]) != METRICS.index("mean")  # every metric but the mean is >= 0
+    acc = StreamStats.from_pilot(values, nonnegative, **kw)
+    for a, part in pilot:
+        acc.add(a, part)
+    pilot = values = None  # free the pilot rows before the main pass
+    run.chunks(pilot_stop, samples, lambda a, b, part: (acc.add(a, part), rows.write(a, part)))
+    if not acc.unresolved():
+        return acc
+    # a percentile or its interval lies beyond the pilot's range: bin the same assemblies again over
+    # their exact [min, max] (deterministic: min and max do not depend on the chunking)
+    again = StreamStats.from_range(acc.min, acc.max, **kw)
+    run.restart()
+    run.chunks(0, samples, lambda a, b, part: again.add(a, part))
+    return again
+
+
+class _NoRows:
+    def __enter__(self):
+        return self
+
+    def write(self, start, part):
+        pass
+
+    def __exit__(self, *exc):
+        return False
+
+
+class _ChunkRunner:
+    """Runs assembly ranges in chunks (:func:`~swingdrive.analysis.distributed.map_chunks`) and hands
+    each chunk to a consumer in assembly order, counting progress for the bar and the callback."""
+
+    def __init__(self, evaluator, spec, seed, size, scheduler, samples, progress, callback):
+        self.evaluator, self.spec, self.seed, self.size, self.scheduler = evaluator, spec, seed, size, scheduler
+        self.total, self.done, self.count, self.passes = samples, 0, 0, 1
+        self.samples = samples
+        self.callback = callback
+        self.bar = _progress_bar(samples, progress, "Monte Carlo")
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.bar.close()
+        return False
+
+    def restart(self):
+        """A second pass over every assembly: progress goes on to twice the sample count."""
+        self.passes += 1
+        self.total += self.samples
+        self.bar.total = self.total
+        self.bar.refresh()
+
+    def chunks(self, start, stop, consume):
+        from swingdrive.analysis.distributed import map_chunks
+
+        bounds = [(s, min(s + self.size, stop)) for s in range(start, stop, self.size)]
+        self.count += len(bounds)
+        waiting, nxt = {}, [0]
+
+        def on_result(k, part):
+            waiting[k] = part  # chunks may finish out of order; they are consumed in order
+            while nxt[0] in waiting:
+                a, b = bounds[nxt[0]]
+                consume(a, b, waiting.pop(nxt[0]))
+                nxt[0] += 1
+            n = bounds[k][1] - bounds[k][0]
+            self.done += n
+            self.bar.update(n)
+            if self.callback is not None:
+                self.callback(self.done, self.total)
+
+        map_chunks(self.evaluator, self.spec, self.seed, bounds, scheduler=self.scheduler, on_result=on_result)
 
 
 def _progress_bar(total, enabled, desc):
@@ -945,7 +1353,8 @@ def _progress_bar(total, enabled, desc):
     return tqdm(total=total, disable=not enabled, file=sys.stderr, unit="asm", desc=desc, leave=False)
 
 
-def _monte_carlo_direct(design, spec, samples, seed, model, combine, wg_angle, step_deg, orders, progress):
+def _monte_carlo_direct(design, spec, samples, seed, model, combine, wg_angle, step_deg, orders, progress,
+                        callback=None):
     scale = spec.scale()
     z = draw_assemblies(spec, seed, 0, samples) * scale
     rows = []
@@ -954,6 +1363,8 @@ def _monte_carlo_direct(design, spec, samples, seed, model, combine, wg_angle, s
             rows.append(direct_metrics(design, spec, z[i], model=model, combine=combine, wg_angle=wg_angle,
                                        step_deg=step_deg, orders=orders))
             bar.update(1)
+            if callback is not None:
+                callback(i + 1, samples)
     orders = tuple(orders) if orders is not None else (default_orders(design) if wg_angle is None else ())
     get = lambda k: np.array([r[k] for r in rows])  # noqa: E731
     jam = get("jam").astype(bool) if combine == "rigid" else None
@@ -962,13 +1373,14 @@ def _monte_carlo_direct(design, spec, samples, seed, model, combine, wg_angle, s
 
 
 def exact_comparison(design, spec, result: ToleranceResult, count: int, *, wg_angle=None,
-                     step_deg=DEFAULT_STEP_DEG) -> dict:
+                     step_deg=DEFAULT_STEP_DEG, fast: dict | None = None) -> dict:
     """Evaluate the first ``count`` assemblies of ``result`` with the exact model and compare.
 
     Returns the exact and fast peak-to-peak values [rad] and the largest differences, absolute
     [rad] and relative to the fast peak-to-peak. The first-order models differ from the exact one
     by terms of second order in the errors (MODEL.md sect. 6), so for micrometre tolerances the
     relative difference should be of the order of the tolerance over the drive's dimensions.
+    ``fast``: the fast metrics of those assemblies when ``result`` is streamed (no arrays).
     """
     count = min(_check_samples(count, "exact_check"), result.samples)
     z = draw_assemblies(spec, result.seed, 0, count) * spec.scale()
@@ -976,7 +1388,10 @@ def exact_comparison(design, spec, result: ToleranceResult, count: int, *, wg_an
                             step_deg=step_deg, orders=()) for i in range(count)]
     ex_p2p = np.array([e["peak_to_peak"] for e in exact])
     ex_max = np.array([e["max_abs"] for e in exact])
-    fast_p2p, fast_max = result.peak_to_peak[:count], result.max_abs[:count]
+    if fast is None:
+        fast_p2p, fast_max = result.peak_to_peak[:count], result.max_abs[:count]
+    else:
+        fast_p2p, fast_max = fast["peak_to_peak"][:count], fast["max_abs"][:count]
     d = np.abs(ex_p2p - fast_p2p)
     return {
         "samples": count,

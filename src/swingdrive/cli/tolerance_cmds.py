@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import math
 import sys
 from pathlib import Path
@@ -43,6 +44,17 @@ def _orders(text):
         raise ConfigError(f"--orders={text!r}: must be comma-separated positive integers (orders per ring revolution)") from None
 
 
+def _count(text):
+    """An integer count, also in scientific notation (``5e7``)."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not math.isfinite(value) or not value.is_integer():
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer (e.g. 20000 or 5e7)")
+    return int(value)
+
+
 def _progress(args):
     return not args.quiet and sys.stderr.isatty()
 
@@ -72,10 +84,9 @@ def cmd_tolerance(args) -> int:
         raise ConfigError("--exact-check: compares a first-order model with the exact one; use --model linear or paper")
     res = monte_carlo(cfg.design, spec, samples=args.samples, seed=args.seed, model=args.model, combine=args.combine,
                       step_deg=args.step_deg, orders=_orders(args.orders), progress=_progress(args),
-                      scheduler=args.scheduler, exact_check=args.exact_check)
+                      scheduler=args.scheduler, exact_check=args.exact_check, spec_rad=spec_rad, csv=csv_path,
+                      store_limit=args.store_limit)
     summary = res.summary(spec_rad)
-    if csv_path:
-        res.write_csv(csv_path)
     if plot_path:
         from swingdrive.plot.tolerance_plots import plot_tolerance_distribution
 
@@ -97,6 +108,10 @@ def cmd_tolerance(args) -> int:
         rows.append([f"order {o} ampl."] + [f"{s[k] * 3600:.3f}" for k in ("mean", "std", "p50", "p95", "p99")]
                     + [f"[{s['p99_ci'][0] * 3600:.3f}, {s['p99_ci'][1] * 3600:.3f}]"])
     print_table(rows, ["TE [arcsec]", "mean", "std", "p50", "p95", "p99", "p99 95% CI"])
+    if res.streamed:
+        res_as = summary["peak_to_peak_deg"]["percentile_resolution"] * 3600
+        print(f"streamed ({res.samples} > store limit {res.info['store_limit']}): mean, std and yield exact, "
+              f"percentiles from a histogram, to {res_as:.2g}\" (peak-to-peak)")
     if "jam_fraction" in summary:
         print(f"assemblies that jam somewhere (rigid): {100 * summary['jam_fraction']:.2f} %")
     if spec_rad is not None:
@@ -183,6 +198,8 @@ def cmd_allocate(args) -> int:
     print(f"cost {res.cost:.4g} (start {res.initial_cost:.4g}); yield on the optimisation sample "
           f"{100 * res.predicted_yield:.2f} %, verified on {res.verify_samples} fresh assemblies "
           f"{100 * res.verified_yield:.2f} % (95 % CI {100 * lo:.2f} .. {100 * hi:.2f} %)")
+    print(f"calibrated for a yield of {100 * res.design_yield:.2f} % (target + {100 * res.margin:.2f} % margin, so that "
+          f"the verification meets the target with 97.5 % confidence)")
     print(res.message)
     return 0 if res.success else 1
 
@@ -190,7 +207,7 @@ def cmd_allocate(args) -> int:
 def _common(p, *, samples, model_default="linear", combine_default="loaded", models=("paper", "linear", "exact"),
             combines=("rigid", "loaded")):
     add_config_argument(p)
-    p.add_argument("--samples", type=int, default=samples, help=f"assemblies (default {samples})")
+    p.add_argument("--samples", type=_count, default=samples, help=f"assemblies, e.g. 20000 or 5e7 (default {samples})")
     p.add_argument("--seed", type=int, default=0, help="seed of the random streams (default 0)")
     p.add_argument("--model", choices=models, default=model_default)
     p.add_argument("--combine", choices=combines, default=combine_default)
@@ -199,12 +216,13 @@ def _common(p, *, samples, model_default="linear", combine_default="loaded", mod
 
 
 def register(subparsers) -> None:
-    from swingdrive.analysis.allocation import DEFAULT_OPT_SAMPLES, DEFAULT_VERIFY_SAMPLES
-    from swingdrive.analysis.sensitivity import DEFAULT_SOBOL_SAMPLES
-    from swingdrive.analysis.tolerance import DEFAULT_SAMPLES
+    from swingdrive.analysis.defaults import DEFAULT_OPT_SAMPLES, DEFAULT_SAMPLES, DEFAULT_SOBOL_SAMPLES, DEFAULT_VERIFY_SAMPLES
 
     p = subparsers.add_parser("tolerance", help="Monte Carlo of TE over drives built to the [tolerances]")
     _common(p, samples=DEFAULT_SAMPLES)
+    p.add_argument("--store-limit", type=_count, default=None, metavar="N",
+                   help="keep per-assembly values up to N assemblies, stream the statistics above "
+                        "(default: 256 MiB of values, ~5e6 assemblies)")
     p.add_argument("--spec-arcsec", type=float, default=None, help="peak-to-peak budget [arcsec]: report the yield")
     p.add_argument("--orders", default=None, help="orders per ring revolution to report, e.g. 1,12 (default 1,Zk)")
     p.add_argument("--csv", default=None, metavar="FILE", help="write per-assembly metrics")

@@ -16,31 +16,46 @@ ARCSEC_PER_RAD = 180.0 / math.pi * 3600.0
 def plot_tolerance_distribution(result, spec_rad: float | None = None, fig=None):
     """Histogram and empirical CDF of the peak-to-peak TE [arcsec] over the simulated assemblies.
 
+    A streamed result (no per-assembly values) is drawn from its histogram and its summary's
+    percentiles and yield.
+
     Parameters
     ----------
     result : ToleranceResult
     spec_rad : float, optional
-        Peak-to-peak budget [rad]: drawn as a line, with the yield in the legend.
+        Peak-to-peak budget [rad]: drawn as a line, with the yield in the legend (a streamed result
+        knows the yield for the budget it was run with only).
     """
     import matplotlib.pyplot as plt
 
     fig = fig or plt.figure(figsize=(9, 3.8))
     ax1, ax2 = fig.subplots(1, 2)
-    p2p = np.asarray(result.peak_to_peak) * ARCSEC_PER_RAD
-    ax1.hist(p2p, bins=min(100, max(10, int(math.sqrt(p2p.size)))), color="tab:blue", alpha=0.8)
+    if result.streamed:
+        counts, edges = result.histogram("peak_to_peak", bins=100)
+        edges = edges * ARCSEC_PER_RAD
+        ax1.stairs(counts, edges, fill=True, color="tab:blue", alpha=0.8)
+        ax2.plot(edges, np.concatenate([[0.0], np.cumsum(counts)]) / result.samples, color="tab:blue", lw=1.5)
+        summ = result.summary(spec_rad)["peak_to_peak_deg"]
+        quantiles = {q: summ[f"p{int(q * 100)}"] * 3600.0 for q in (0.95, 0.99)}
+        yield_at = (lambda s: result.yield_at(spec_rad)["yield"]) if spec_rad is not None else None
+    else:
+        p2p = np.asarray(result.peak_to_peak) * ARCSEC_PER_RAD
+        ax1.hist(p2p, bins=min(100, max(10, int(math.sqrt(p2p.size)))), color="tab:blue", alpha=0.8)
+        xs = np.sort(p2p)
+        ax2.plot(xs, np.arange(1, xs.size + 1) / xs.size, color="tab:blue", lw=1.5)
+        quantiles = {q: float(np.quantile(p2p, q)) for q in (0.95, 0.99)}
+        yield_at = lambda s: float(np.mean(p2p <= s))  # noqa: E731
     ax1.set_xlabel("TE peak-to-peak over one ring revolution [arcsec]")
     ax1.set_ylabel("assemblies")
-    xs = np.sort(p2p)
-    ax2.plot(xs, np.arange(1, xs.size + 1) / xs.size, color="tab:blue", lw=1.5)
     ax2.set_xlabel("TE peak-to-peak [arcsec]")
     ax2.set_ylabel("cumulative fraction")
     ax2.set_ylim(0, 1.02)
     for q, ls in ((0.95, "--"), (0.99, ":")):
-        v = float(np.quantile(p2p, q))
+        v = quantiles[q]
         ax2.axvline(v, color="gray", ls=ls, lw=1, label=f"p{int(q * 100)} = {v:.2f}\"")
     if spec_rad is not None:
         s = spec_rad * ARCSEC_PER_RAD
-        y = float(np.mean(p2p <= s))
+        y = yield_at(s)
         for ax in (ax1, ax2):
             ax.axvline(s, color="tab:red", lw=1.5, label=f"spec {s:.1f}\": yield {100 * y:.2f} %")
         ax1.legend(fontsize=8)

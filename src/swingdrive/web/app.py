@@ -12,14 +12,13 @@ mistake (:class:`~swingdrive.exceptions.SwingdriveError`) comes back as HTTP 422
 ``design.roller_radius``, ``errors.wg_eccentricity.magnitude``) so the page can show it next to
 that field. Anything else is a 500 with a one-line message; the server keeps serving either way.
 
-The Monte-Carlo study runs in a background thread, chunk by chunk, so that the page can poll its
-progress and cancel it between chunks (:class:`StudyJob`). Uploaded recordings and generated
+The Monte-Carlo study runs in a background thread; the library's progress callback reports every
+chunk, so that the page can poll its progress and cancel it between chunks (:class:`StudyJob`). Uploaded recordings and generated
 files live in a temporary folder removed when the app shuts down.
 """
 
 from __future__ import annotations
 
-import inspect
 import math
 import re
 import shutil
@@ -53,7 +52,6 @@ WEB_STEP_DEG = 1.0  # WG step of the TE curves [deg]: 2160 points per ring revol
 MAX_CURVE_POINTS = 4000  # points sent per curve; the page draws them as one SVG polyline
 MAX_STUDY_SAMPLES = 2_000_000  # about a minute of the fast Monte Carlo: a study the page can still wait for
 MAX_EXACT_SAMPLES = 2_000  # the exact model solves every assembly (~0.2 s each)
-PROGRESS_CHUNKS = 50  # a study reports progress (and can be cancelled) about this often
 HISTOGRAM_BINS = 40
 ARCSEC_PER_RAD = 180.0 / math.pi * 3600.0
 
@@ -184,7 +182,7 @@ def _curve(res, name, label):
 
 
 class StudyCancelled(Exception):
-    pass
+    """The page cancelled the study (raised from the progress callback of ``monte_carlo``)."""
 
 
 class StudyJob:
@@ -219,8 +217,8 @@ class StudyJob:
             "result": self.result,
         }
 
-    def _tick(self, n):
-        self.done = n
+    def _tick(self, done, total=None):
+        self.done = min(done, self.total)  # a second histogram pass of a streamed run counts to 2 x samples
         if self.cancel_event.is_set():
             raise StudyCancelled()
 
@@ -243,58 +241,17 @@ class StudyJob:
 
 
 def run_study(cfg, opts, tick):
-    """Monte Carlo of :mod:`swingdrive.analysis.tolerance`, in chunks, calling ``tick(done)`` after each.
+    """:func:`~swingdrive.analysis.tolerance.monte_carlo` with ``tick(done, total)`` as its progress callback.
 
-    If ``monte_carlo`` takes a progress callback it is used as it is. Otherwise the study is run
-    through the library's chunk API (``linear_te``, ``fast_evaluator``, ``evaluate_chunk``): the
-    assemblies are drawn per block of ``BLOCK`` from their own random streams, so evaluating the
-    same blocks chunk by chunk gives exactly the assemblies (and metrics) of
-    :func:`~swingdrive.analysis.tolerance.monte_carlo` with the same seed. Cancelling raises
-    :class:`StudyCancelled` from ``tick`` between chunks.
+    The library calls it after every chunk (every assembly of the exact model); cancelling makes
+    ``tick`` raise :class:`StudyCancelled`, which stops the run within about one chunk.
     """
     tol, missing = D.optional("swingdrive.analysis.tolerance", "monte_carlo", "tolerances_from_table")
     if missing:
         raise ConfigError(f"tolerance study unavailable: {missing.reason}")
-    design = cfg.design
-    spec = tol.tolerances_from_table(cfg.tolerances, design)
-    samples, seed, model, combine = opts["samples"], opts["seed"], opts["model"], opts["combine"]
-    params = inspect.signature(tol.monte_carlo).parameters
-    hook = next((n for n in ("callback", "on_progress", "progress_callback") if n in params), None)
-    if hook:  # the library reports progress itself
-        return tol.monte_carlo(design, spec, samples=samples, seed=seed, model=model, combine=combine,
-                               **{hook: lambda done, total=None: tick(done)})
-    needed = ("linear_te", "chunk_size", "evaluate_chunk", "draw_assemblies", "direct_metrics", "default_orders",
-              "ToleranceResult", "BLOCK")
-    if not all(hasattr(tol, n) for n in needed):  # no chunked API: one call, progress jumps at the end
-        res = tol.monte_carlo(design, spec, samples=samples, seed=seed, model=model, combine=combine)
-        tick(samples)
-        return res
-    if model == "exact":
-        scale = spec.scale()
-        rows = []
-        for start in range(0, samples, tol.BLOCK):
-            stop = min(start + tol.BLOCK, samples)
-            z = tol.draw_assemblies(spec, seed, start, stop) * scale
-            for i in range(stop - start):
-                rows.append(tol.direct_metrics(design, spec, z[i], model="exact", combine=combine))
-                tick(start + i + 1)
-        get = lambda k: np.array([r[k] for r in rows])  # noqa: E731
-        return tol.ToleranceResult("exact", combine, samples, seed, tuple(tol.default_orders(design)), get("peak_to_peak"),
-                                   get("max_abs"), get("rms"), get("mean"), np.stack([r["orders"] for r in rows]),
-                                   get("jam").astype(bool) if combine == "rigid" else None, spec, {})
-    base = tol.linear_te(design, None, model=model, combine=combine, wg_orders=spec.wg_orders)
-    # the evaluator exactly as monte_carlo builds it (tests/test_web_api.py checks the numbers agree)
-    evaluator = tol.fast_evaluator(base, spec) if hasattr(tol, "fast_evaluator") else base.scaled(spec.scale())
-    size = min(tol.chunk_size(evaluator), max(tol.BLOCK, tol.BLOCK * (samples // (tol.BLOCK * PROGRESS_CHUNKS))))
-    parts = []
-    tick(0)
-    for start in range(0, samples, size):
-        stop = min(start + size, samples)
-        parts.append(tol.evaluate_chunk(evaluator, spec, seed, start, stop))
-        tick(stop)
-    cat = lambda k: None if parts[0][k] is None else np.concatenate([p[k] for p in parts], axis=0)  # noqa: E731
-    return tol.ToleranceResult(model, combine, samples, seed, evaluator.orders, cat("peak_to_peak"), cat("max_abs"),
-                               cat("rms"), cat("mean"), cat("orders"), cat("jam"), spec, {"chunk_size": size})
+    spec = tol.tolerances_from_table(cfg.tolerances, cfg.design)
+    return tol.monte_carlo(cfg.design, spec, samples=opts["samples"], seed=opts["seed"], model=opts["model"],
+                           combine=opts["combine"], callback=tick)
 
 
 def study_json(res, opts) -> dict:
