@@ -166,3 +166,16 @@ def test_opposite_ring_rotation_is_supported():
     li = transmission_error(d, paper_errors(d).scaled(1e-3), model="linear", combine="loaded", step_deg=2.0)
     ok = z.valid & li.valid
     assert np.abs(z.te - li.te)[ok].max() < 1e-3 * np.abs(li.te[ok]).max()  # converged first order
+
+
+def test_exact_reports_wedged_rollers_instead_of_hiding_them():
+    """With material added (paper's errors), a roller near the end of its lift meets the root of the
+    ring space, where turning the ring cannot relieve it: no contact exists. Those tooth-points are
+    counted and left out; without errors there are none."""
+    none = transmission_error(D, ErrorSet.zero(D), PHI, model="exact", combine="loaded")
+    assert none.info["unsolved_tooth_points"] == 0
+    # the band is narrow (about 0.1 deg of WG angle per tooth and dwell): a fine grid is needed to see it
+    res = transmission_error(D, paper_errors(D), model="exact", combine="loaded", step_deg=0.25)
+    n = res.info["unsolved_tooth_points"]
+    assert 0 < n < 0.01 * res.per_tooth.size  # measured 0.13 % of the tooth-points at 0.1 deg steps
+    assert res.valid.all()  # other teeth still drive at every WG angle

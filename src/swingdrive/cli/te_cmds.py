@@ -72,6 +72,9 @@ def cmd_te(args) -> int:
     ]
     if args.combine == "rigid":
         rows.append(["jammed points", f"{int(res.jam.sum())}", "no ring position satisfies every tooth"])
+    if "unsolved_tooth_points" in res.info:
+        rows.append(["unsolved tooth-points", f"{res.info['unsolved_tooth_points']}",
+                     "no contact exists (roller wedged near a dwell); left out"])
     print(f"transmission error: model {res.model}, combine {res.combine}")
     print_table(rows, ["quantity", "value", "unit / note"])
     for f, what in ((csv_path, "curve"), (plot_path, "plot")):

@@ -144,7 +144,14 @@ def transmission_error(design, errors: ErrorSet | None = None, wg_angle=None, *,
     teeth = _teeth_for(design, combine, tooth)
     pt, pv, state = per_tooth_te(design, errors, phi, teeth, model)
     te, ok, jam = combine_teeth(pt, state, pv, combine)
-    return TEResult(model, combine, phi, phi / design.signed_ratio, te, ok, jam, pt, pv, teeth)
+    info = {}
+    if model == "exact":
+        from swingdrive.te.first_order import valid_mask
+
+        # tooth-points outside the dwell masks where no contact exists: added material wedges the
+        # roller near a dwell, where turning the ring cannot relieve it
+        info["unsolved_tooth_points"] = int((valid_mask(design, state) & ~pv).sum())
+    return TEResult(model, combine, phi, phi / design.signed_ratio, te, ok, jam, pt, pv, teeth, info)
 
 
 @dataclass

@@ -66,8 +66,8 @@ def _ring_surface(design, errors: ErrorSet, v, tooth_rot, radial, pitch_rot):
     return rotate(base, pitch_rot) + errors.ring_ecc
 
 
-def _with_derivatives(surface, v, h=FD_STEP):
-    sm, s0, sp = surface(v - h), surface(v), surface(v + h)
+def _with_derivatives(surface, v, idx, h=FD_STEP):
+    sm, s0, sp = surface(v - h, idx), surface(v, idx), surface(v + h, idx)
     return s0, (sp - sm) / (2.0 * h), (sp - 2.0 * s0 + sm) / (h * h)
 
 
@@ -79,19 +79,23 @@ def _solve_2x2(a11, a12, a21, a22, b1, b2):
     return x1, x2
 
 
-def _newton(surface, point, dpoint, v0, q0):
-    """Solve ``(p(q) - S(v)).S'(v) = 0``, ``|p(q) - S(v)|^2 = r^2`` for ``(v, q)``.
+def _newton(surface, point, dpoint, r, v0, q0):
+    """Solve ``(p(q) - S(v)).S'(v) = 0``, ``|p(q) - S(v)|^2 = r^2`` for ``(v, q)``, point by point.
 
-    ``point(q)`` gives the roller centre in the member's body frame for the second unknown ``q``,
-    ``dpoint(q, p)`` its derivative. Returns ``v, q, converged``.
+    ``surface(v, idx)`` is the profile at parameter ``v`` for the points ``idx``, ``point(q, idx)``
+    the roller centre in the member's body frame for the second unknown ``q`` and ``dpoint(q, p, idx)``
+    its derivative. Only the points not yet converged are iterated, so a few points without a
+    solution (a roller wedged at a dwell by added material) cost little. Returns ``v, q, converged``.
     """
     v, q = v0.copy(), q0.copy()
     done = np.zeros(v.shape, dtype=bool)
-    r2 = surface.r2
+    act = np.arange(v.size)
+    r2 = r * r
     for _ in range(MAX_ITER):
-        s, s1, s2 = _with_derivatives(surface, v)
-        p = point(q)
-        dp = dpoint(q, p)
+        va, qa = v[act], q[act]
+        s, s1, s2 = _with_derivatives(surface, va, act)
+        p = point(qa, act)
+        dp = dpoint(qa, p, act)
         d = p - s
         g1 = dot(d, s1)
         g2 = dot(d, d) - r2
@@ -103,20 +107,14 @@ def _newton(surface, point, dpoint, v0, q0):
         bad = ~np.isfinite(dv) | ~np.isfinite(dq)
         dv = np.where(bad, 0.0, np.clip(dv, -MAX_V_STEP, MAX_V_STEP))
         dq = np.where(bad, 0.0, dq)
-        v = np.where(done, v, v + dv)
-        q = np.where(done, q, q + dq)
-        done = done | ((np.abs(dv) < TOL_V) & (np.abs(dq) < TOL_Q) & ~bad)
-        if done.all():
+        v[act] = va + dv
+        q[act] = qa + dq
+        converged = (np.abs(dv) < TOL_V) & (np.abs(dq) < TOL_Q) & ~bad
+        done[act[converged]] = True
+        act = act[~converged]
+        if act.size == 0:
             break
     return v, q, done
-
-
-class _Surface:
-    def __init__(self, fn, r):
-        self.fn, self.r2 = fn, r * r
-
-    def __call__(self, v):
-        return self.fn(v)
 
 
 CHUNK_POINTS = 8192  # tooth-points solved together: keeps the ~40 work arrays in cache (measured ~2x
@@ -165,28 +163,28 @@ def _solve_points(design, errors, phi, u, beta_nominal, tooth, space):
     o2 = rc * np.stack([np.cos(alpha), np.sin(alpha)], -1) + errors.rod_ecc[tooth]
     length = l + errors.rod_length[tooth]
 
-    def pin(beta):
-        ang = alpha + beta
-        return o2 - length[..., None] * np.stack([np.cos(ang), np.sin(ang)], -1)
+    def pin(beta, i):
+        ang = alpha[i] + beta
+        return o2[i] - length[i, None] * np.stack([np.cos(ang), np.sin(ang)], -1)
 
-    wg_surface = _Surface(lambda v: _wg_surface(design, errors, v), r)
     _, beta, ok_wg = _newton(
-        wg_surface,
-        lambda b: rotate(pin(b), -phi),
-        lambda b, p: rotate(perp(pin(b) - o2), -phi),
+        lambda v, i: _wg_surface(design, errors, v),
+        lambda b, i: rotate(pin(b, i), -phi[i]),
+        lambda b, p, i: rotate(perp(pin(b, i) - o2[i]), -phi[i]),
+        r,
         u.copy(),
         beta_nominal.copy(),
     )
-    o1 = pin(beta)
+    o1 = pin(beta, slice(None))
     # --- 2. roller on the ring: unknowns v, eta ----------------------------------------------
     tooth_rot = 2.0 * np.pi * tooth / design.ring_teeth
     radial = errors.ring_radial[space]
     pitch_rot = -s * errors.ring_pitch[space] / design.pitch_radius
-    ring_surf = _Surface(lambda v: _ring_surface(design, errors, v, tooth_rot, radial, pitch_rot), r)
     _, eta, ok_k = _newton(
-        ring_surf,
-        lambda e: rotate(o1, -e),
-        lambda e, p: -perp(p),
+        lambda v, i: _ring_surface(design, errors, v, tooth_rot[i], radial[i], pitch_rot[i]),
+        lambda e, i: rotate(o1[i], -e),
+        lambda e, p, i: -perp(p),
+        r,
         u.copy(),
         phi / design.signed_ratio,
     )
