@@ -80,19 +80,62 @@ def parse_config(data: dict, path: Path | None = None) -> Config:
     )
 
 
-def load_config(path: str | Path | None) -> Config:
-    """Read a TOML config; ``None`` gives the paper's drive with no errors."""
+def load_config(path: str | Path | None, *, validate: bool = True) -> Config:
+    """Read a TOML config; ``None`` gives the paper's drive with no errors.
+
+    With ``validate`` (the default) every section is parsed now, not only ``[design]``
+    (:func:`validate_config`), so that a misspelt key of ``[errors]``, ``[tolerances]`` or ``[rig]``
+    is an error whichever command reads the file, never silently ignored by a command that
+    does not use that section.
+    """
     if path is None:
         return parse_config({})
     path = Path(path)
+    if path.is_dir():
+        raise ConfigError(f"config={str(path)!r}: is a directory, expected a TOML file")
     if not path.is_file():
         raise ConfigError(f"config={str(path)!r}: no such file")
     try:
-        with path.open("rb") as fh:
-            data = tomllib.load(fh)
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise ConfigError(f"config={str(path)!r}: cannot be read ({exc.strerror or exc})") from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError:
+        raise ConfigError(f"config={str(path)!r}: not a TOML text file (it is not UTF-8 text; binary data?)") from None
+    try:
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"config={str(path)!r}: not valid TOML ({exc})") from None
-    return parse_config(data, path)
+    cfg = parse_config(data, path)
+    if validate:
+        validate_config(cfg)
+    return cfg
+
+
+def validate_config(cfg: Config) -> Config:
+    """Parse every section of ``cfg`` once, so that any bad key or value raises :class:`ConfigError` now.
+
+    ``[errors]``, ``[tolerances]`` and ``[rig]`` live in their own packages (imported here, lazily,
+    to keep this module free of them); a package that is not installed is skipped.
+    """
+    import importlib
+
+    base = cfg.path.parent if cfg.path else None
+    checks = (
+        ("errors", "swingdrive.te.errors", "errors_from_table", lambda f: f(cfg.errors, cfg.design, base_dir=base)),
+        ("tolerances", "swingdrive.analysis.tolerance", "tolerances_from_table", lambda f: f(cfg.tolerances, cfg.design)),
+        ("rig", "swingdrive.rig.virtual", "rig_from_options", lambda f: f(cfg.rig)),
+    )
+    for section, module, name, call in checks:
+        if not getattr(cfg, section):
+            continue
+        try:
+            func = getattr(importlib.import_module(module), name)
+        except (ImportError, AttributeError):  # an optional part of the library that is not installed
+            continue
+        call(func)
+    return cfg
 
 
 def loads_config(text: str) -> Config:

@@ -345,7 +345,10 @@ def tolerances_from_table(table: dict | None, design) -> ToleranceSpec:
     wg_orders: list[int] = []
     wg = table.get("wg_profile")
     if isinstance(wg, dict):
-        for k, h in enumerate(wg.get("harmonics", []) or []):
+        harmonics = wg.get("harmonics", [])
+        if not isinstance(harmonics, list):
+            raise ConfigError(f"[tolerances].wg_profile.harmonics={harmonics!r}: must be a list of tables")
+        for k, h in enumerate(harmonics):
             hw = f"[tolerances].wg_profile.harmonics[{k}]"
             h = as_table(h, hw)
             order = h.get("order")
@@ -951,9 +954,14 @@ def _check_confidence(confidence):
         raise ConfigError(f"confidence={confidence!r}: must lie strictly between 0 and 1")
 
 
+MAX_SAMPLES = 10**10  # assemblies: about a day at 1e5 per second on one machine; a larger count is a typo
+
+
 def _check_samples(samples, name="samples"):
     if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 1:
         raise ConfigError(f"{name}={samples!r}: must be an integer >= 1")
+    if samples > MAX_SAMPLES:
+        raise ConfigError(f"{name}={samples:.3g}: must be at most {MAX_SAMPLES:.0e} assemblies (split the run)")
     return int(samples)
 
 

@@ -12,10 +12,11 @@ import sys
 
 import numpy as np
 
-from swingdrive.cli.common import add_config_argument, parse_angle_list, positive_float, print_json, print_table
+from swingdrive.cli.common import add_config_argument, bounded_number, parse_angle_list, positive_float, print_json, print_table
 from swingdrive.config import load_config
 from swingdrive.exceptions import ConfigError, DesignError
 
+CHORD_TOL_RANGE_MM = (1e-6, 1.0)  # [mm] below 1 nm the polylines reach millions of vertices; above 1 mm they are not a profile
 DEFAULT_WG_ANGLES = ",".join(str(a) for a in range(0, 361, 15))  # one WG revolution = two tooth cycles
 
 
@@ -35,6 +36,20 @@ def _fmt(value) -> str:
 
 # --- design -------------------------------------------------------------------------------------
 
+_UNITS = {"distribution_radius": "mm", "rod_length": "mm", "base_radius": "mm", "roller_radius": "mm",
+          "swing_coefficient": "rad"}
+
+
+def _unit(key: str) -> str:
+    """Unit of a design-summary quantity ("" if none): from the table above or the key's ``_mm``/``_deg``/``_rad`` ending."""
+    if key in _UNITS:
+        return _UNITS[key]
+    for suffix, unit in (("_mm", "mm"), ("_deg", "deg"), ("_rad", "rad")):
+        if key.endswith(suffix):
+            return unit
+    return ""
+
+
 
 def cmd_design(args) -> int:
     from swingdrive.kinematics import design_summary
@@ -48,7 +63,8 @@ def cmd_design(args) -> int:
     if args.json:
         print_json(summary)
     else:
-        print_table([[k, _fmt(v)] for k, v in summary.items() if k != "warnings"], headers=["quantity", "value"])
+        print_table([[k, f"{_fmt(v)} {_unit(k)}".rstrip()] for k, v in summary.items() if k != "warnings"],
+                    headers=["quantity", "value"])
     return 0
 
 
@@ -124,6 +140,9 @@ def cmd_profile(args) -> int:
         if fmt not in EXPORT_FORMATS:
             raise ConfigError(f"--out={args.out!r}: give --format csv|dxf|svg or a file ending in .csv, .dxf or .svg")
     tol = positive_float(args.chord_tol, "--chord-tol", "mm")
+    lo, hi = CHORD_TOL_RANGE_MM
+    if not lo <= tol <= hi:
+        raise ConfigError(f"--chord-tol={args.chord_tol!r}: must lie in [{lo:g}, {hi:g}] mm")
     design = load_config(args.config).design
     result = export_profiles(design, args.out, fmt=fmt, member=args.member, chord_tol=tol)
     if args.json:
@@ -194,6 +213,6 @@ def register(subparsers) -> None:
     p.add_argument("--wg-angle", default="0", help="WG angle [deg] (default 0)")
     p.add_argument("--out", required=True, help="output file, .png or .svg")
     p.add_argument("--profiles", action="store_true", help="draw the profiles in their body frames instead of the drive")
-    p.add_argument("--dpi", type=int, default=150, help="resolution of a PNG [dots per inch] (default 150)")
+    p.add_argument("--dpi", type=bounded_number("--dpi", integer=True, minimum=10, maximum=2400, unit="dots per inch"), default=150, help="resolution of a PNG [dots per inch] (default 150)")
     p.add_argument("--json", action="store_true", help="machine-readable summary on stdout")
     p.set_defaults(func=cmd_draw)

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 
 from swingdrive import __version__
@@ -24,6 +25,10 @@ COMMAND_MODULES = (
 
 
 class _Parser(argparse.ArgumentParser):
+    def __init__(self, *args, **kwargs):
+        kwargs.setdefault("allow_abbrev", False)  # a misspelt or shortened option is an error, not a guess
+        super().__init__(*args, **kwargs)
+
     def error(self, message):  # one line, exit 2, as for any user mistake
         self.exit(2, f"swingdrive: error: {message}\n")
 
@@ -54,9 +59,16 @@ def main(argv=None) -> int:
     except SwingdriveError as exc:
         print(f"swingdrive: error: {exc}", file=sys.stderr)
         return exc.exit_code
-    except (FileNotFoundError, IsADirectoryError, PermissionError) as exc:
-        print(f"swingdrive: error: {exc.filename}: {exc.strerror}", file=sys.stderr)
+    except (FileNotFoundError, IsADirectoryError, NotADirectoryError, PermissionError) as exc:
+        where = f"{exc.filename}: {exc.strerror}" if exc.filename is not None and exc.strerror else str(exc)
+        print(f"swingdrive: error: {where}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # e.g. `swingdrive ... | head`: the reader has gone, which is not an error of ours
+        try:
+            sys.stdout = open(os.devnull, "w")  # noqa: SIM115 (keep the interpreter from failing at exit)
+        except OSError:
+            pass
+        return 141
     except KeyboardInterrupt:
         print("swingdrive: interrupted", file=sys.stderr)
         return 130

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 
-from swingdrive.cli.common import print_json, print_table
+from swingdrive.cli.common import bounded_number, out_path, plot_path, print_json, print_table
 from swingdrive.exceptions import ConfigError
 
 ARCSEC_PER_DEG = 3600.0
@@ -42,7 +42,7 @@ def _add_read_options(p):
     g.add_argument("--counter-bits", type=int, default=None, help="width of the encoder counters [bit] (default: detect overflows)")
     g.add_argument("--invert-output", action="store_true", help="the output encoder counts the other way round")
     g.add_argument("--sample-rate-hz", type=float, default=None, help="sample rate [Hz] when the file has no time column")
-    g.add_argument("--chunk-rows", type=int, default=None, help="rows read per chunk (default 1048576)")
+    g.add_argument("--chunk-rows", type=bounded_number("--chunk-rows", integer=True, minimum=1), default=None, help="rows read per chunk (default 1048576)")
     g.add_argument("--gap-factor", type=float, default=None, help="a time step above this many sample periods is a gap (default 4)")
     g.add_argument("--max-bad-fraction", type=float, default=None, help="largest fraction of dropped rows accepted (default 0.05)")
     g.add_argument("--quiet", "-q", action="store_true", help="no progress bar")
@@ -120,13 +120,15 @@ def _print_analysis(r):
 
 def cmd_analyze(args) -> int:
     cfg = _load(args)
+    png = plot_path(args.plot)
+    csv_path = out_path(args.csv, "--csv") if args.csv else None
     r = _analyze(args, cfg.design)
-    if args.plot:
+    if png:
         from swingdrive.rig.plot import plot_analysis
 
-        plot_analysis(r, args.plot)
-    if args.csv:
-        _write_sync_csv(args.csv, r)
+        plot_analysis(r, png)
+    if csv_path:
+        _write_sync_csv(csv_path, r)
     if args.json:
         print_json(r.to_dict())
     else:
@@ -193,6 +195,7 @@ def cmd_simulate(args) -> int:
     cfg = _load(args)
     design = cfg.design
     rig = rig_from_options(cfg.rig, vars(args))
+    out_path(args.out, "--out")
     if args.orders:
         te = order_te(_parse_orders(args.orders), design.signed_ratio)
         source = f"orders {args.orders}"
@@ -224,14 +227,15 @@ def cmd_compare(args) -> int:
     from swingdrive.rig.compare import compare_with_model
 
     cfg = _load(args)
+    png = plot_path(args.plot)
     r = _analyze(args, cfg.design)
     c = compare_with_model(r, cfg.design, cfg.errors, model=args.model, combine=args.combine,
                            base_dir=cfg.path.parent if cfg.path else None, align=not args.no_align,
                            max_shift_deg=args.max_shift_deg)
-    if args.plot:
+    if png:
         from swingdrive.rig.plot import plot_comparison
 
-        plot_comparison(c, args.plot, output_accuracy_arcsec=args.output_accuracy_arcsec)
+        plot_comparison(c, png, output_accuracy_arcsec=args.output_accuracy_arcsec)
     if args.json:
         print_json(c.to_dict())
     else:
@@ -253,15 +257,18 @@ def cmd_identify(args) -> int:
     from swingdrive.rig.identify import identify_errors
 
     cfg = _load(args)
+    png = plot_path(args.plot)
+    groups = None if args.groups is None else [g.strip() for g in args.groups.split(",") if g.strip()]
+    if groups == []:
+        raise ConfigError(f"--groups={args.groups!r}: give at least one error group, comma-separated (default: all)")
     r = _analyze(args, cfg.design)
-    groups = None if not args.groups else [g.strip() for g in args.groups.split(",") if g.strip()]
     ident = identify_errors(r, cfg.design, groups=groups, prior_mm=args.prior_mm, regularization=args.regularization,
                             model=args.model, combine=args.combine, input_accuracy_arcsec=args.input_accuracy_arcsec,
                             output_accuracy_arcsec=args.output_accuracy_arcsec)
-    if args.plot:
+    if png:
         from swingdrive.rig.plot import plot_identification
 
-        plot_identification(ident, args.plot)
+        plot_identification(ident, png)
     if args.json:
         print_json(ident.to_dict())
         return 0
@@ -325,7 +332,7 @@ def register(subparsers) -> None:
     c.add_argument("--combine", choices=("loaded", "rigid"), default="loaded")
     c.add_argument("--no-align", action="store_true", help="do not shift the model to the best cross-correlation")
     c.add_argument("--max-shift-deg", type=float, default=None, help="largest alignment shift searched [deg of ring angle] (whole period)")
-    c.add_argument("--output-accuracy-arcsec", type=float, default=10.0, help="output encoder accuracy shaded in the plot [arcsec] (10)")
+    c.add_argument("--output-accuracy-arcsec", type=bounded_number("--output-accuracy-arcsec", unit="arcsec", minimum=0), default=10.0, help="output encoder accuracy shaded in the plot [arcsec] (10)")
     c.add_argument("--json", action="store_true")
     c.add_argument("--plot", default=None, metavar="FILE", help="overlay figure")
     _add_analysis_options(c)
@@ -338,8 +345,8 @@ def register(subparsers) -> None:
     i.add_argument("--groups", default=None, help="error groups to estimate, comma-separated (default: all)")
     i.add_argument("--prior-mm", type=float, default=0.01, help="prior scale of every error [mm]: lambda = 1/prior^2 (0.01)")
     i.add_argument("--regularization", type=float, default=None, help="instead: Tikhonov lambda relative to the largest eigenvalue of J^T W J")
-    i.add_argument("--input-accuracy-arcsec", type=float, default=2.0, help="input encoder accuracy [arcsec] (2, Wei 2020)")
-    i.add_argument("--output-accuracy-arcsec", type=float, default=10.0, help="output encoder accuracy [arcsec] (10, Wei 2020)")
+    i.add_argument("--input-accuracy-arcsec", type=bounded_number("--input-accuracy-arcsec", unit="arcsec", minimum=0), default=2.0, help="input encoder accuracy [arcsec] (2, Wei 2020)")
+    i.add_argument("--output-accuracy-arcsec", type=bounded_number("--output-accuracy-arcsec", unit="arcsec", minimum=0), default=10.0, help="output encoder accuracy [arcsec] (10, Wei 2020)")
     i.add_argument("--model", choices=("linear", "paper"), default="linear", help="influence coefficients from this model (linear)")
     i.add_argument("--combine", choices=("loaded", "single"), default="loaded", help="teeth combination of the influence (loaded)")
     i.add_argument("--json", action="store_true")
@@ -353,4 +360,4 @@ def _add_analysis_options(p):
     g = p.add_argument_group("analysis")
     g.add_argument("--drift", action="store_true", help="also remove a linear drift")
     g.add_argument("--bins-per-rev", type=int, default=None, help="resampling points per output revolution (default: from the sample density)")
-    g.add_argument("--top", type=int, default=8, help="strongest unexpected orders to list (8)")
+    g.add_argument("--top", type=bounded_number("--top", integer=True, minimum=0, maximum=1000), default=8, help="strongest unexpected orders to list (8)")

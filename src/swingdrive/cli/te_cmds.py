@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from swingdrive.cli.common import add_config_argument, parse_angle_list, print_json, print_table, to_jsonable
+from swingdrive.cli.common import add_config_argument, out_path, parse_angle_list, plot_path, print_json, print_table, to_jsonable
 from swingdrive.config import load_config
 from swingdrive.exceptions import ConfigError
 
@@ -21,23 +21,14 @@ def _errors_of(cfg):
     return errors_from_table(cfg.errors, cfg.design, base_dir=base)
 
 
-def _out_path(text: str, name: str) -> Path:
-    path = Path(text)
-    if path.exists() and path.is_dir():
-        raise ConfigError(f"{name}={text!r}: is a directory, expected a file path")
-    if not path.parent.exists():
-        raise ConfigError(f"{name}={text!r}: the folder {str(path.parent)!r} does not exist")
-    return path
-
-
 def cmd_te(args) -> int:
     from swingdrive.te import transmission_error
 
     cfg = load_config(args.config)
     errors = _errors_of(cfg)
     phi = np.radians(parse_angle_list(args.wg_angle)) if args.wg_angle else None
-    csv_path = _out_path(args.csv, "--csv") if args.csv else None
-    plot_path = _out_path(args.plot, "--plot") if args.plot else None
+    csv_path = out_path(args.csv, "--csv") if args.csv else None
+    png_path = plot_path(args.plot)
     res = transmission_error(cfg.design, errors, phi, model=args.model, combine=args.combine, tooth=args.tooth,
                              step_deg=args.step_deg)
     if csv_path:
@@ -49,7 +40,7 @@ def cmd_te(args) -> int:
                             "" if p["te_deg"] is None else f"{p['te_deg']:.9e}",
                             "" if p["te_arcsec"] is None else f"{p['te_arcsec']:.6e}", int(p["valid"])]
                            + ([int(p["jam"])] if args.combine == "rigid" else []))
-    if plot_path:
+    if png_path:
         import matplotlib.pyplot as plt
         from swingdrive.plot.te_plots import plot_te
 
@@ -57,18 +48,23 @@ def cmd_te(args) -> int:
         plot_te(res, ax, unit="arcsec")
         ax.set_title(f"TE, model {res.model}, combine {res.combine}" + (f", tooth {args.tooth}" if args.combine == "single" else ""))
         fig.tight_layout()
-        fig.savefig(plot_path, dpi=120)
+        fig.savefig(png_path, dpi=120)
         plt.close(fig)
     if args.json:
         print_json(res.to_dict())
         return 0
     v = res.te[res.valid]
+
+    def arcsec(rad):  # no valid point: "-", never "nan"
+        return f"{math.degrees(rad) * 3600:.3f}" if v.size else "-"
+
+    none = "" if v.size else " (no valid point)"
     rows = [
         ["points", f"{res.te.size}", ""],
         ["valid points", f"{int(res.valid.sum())}", "outside dwell masks, converged"],
-        ["peak-to-peak", f"{math.degrees(res.peak_to_peak()) * 3600:.3f}", "arcsec"],
-        ["max |TE|", f"{math.degrees(res.max_abs()) * 3600:.3f}", "arcsec"],
-        ["RMS", f"{math.degrees(float(np.sqrt(np.mean(v**2)))) * 3600 if v.size else float('nan'):.3f}", "arcsec"],
+        ["peak-to-peak", arcsec(res.peak_to_peak()), "arcsec" + none],
+        ["max |TE|", arcsec(res.max_abs()), "arcsec" + none],
+        ["RMS", arcsec(float(np.sqrt(np.mean(v**2))) if v.size else 0.0), "arcsec" + none],
     ]
     if args.combine == "rigid":
         rows.append(["jammed points", f"{int(res.jam.sum())}", "no ring position satisfies every tooth"])
@@ -77,7 +73,7 @@ def cmd_te(args) -> int:
                      "no contact exists (roller wedged near a dwell); left out"])
     print(f"transmission error: model {res.model}, combine {res.combine}")
     print_table(rows, ["quantity", "value", "unit / note"])
-    for f, what in ((csv_path, "curve"), (plot_path, "plot")):
+    for f, what in ((csv_path, "curve"), (png_path, "plot")):
         if f:
             print(f"{what} written to {f}")
     return 0
@@ -87,14 +83,21 @@ def cmd_paper(args) -> int:
     from swingdrive.te.study import PAPER_CLAIMS, paper_study
     from swingdrive.plot.te_plots import plot_paper_study
 
-    out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise ConfigError(f"--out={args.out!r}: exists and is not a folder")
-    out.mkdir(parents=True, exist_ok=True)
+    from swingdrive.design import PAPER_DESIGN
+    from swingdrive.te.api import ring_revolution
+
     models = tuple(args.models.split(","))
     for m in models:
         if m not in ("paper", "linear", "exact"):
             raise ConfigError(f"--models={args.models!r}: {m!r} is not one of paper, linear, exact")
+    ring_revolution(PAPER_DESIGN, args.step_deg)  # a bad --step-deg is an error before any work starts
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"--out={args.out!r}: exists and is not a folder")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ConfigError(f"--out={args.out!r}: cannot create the folder ({exc.strerror or exc})") from None
     print("computing the paper's study (Wei 2020, sect. 5) ...", file=sys.stderr)
     study = paper_study(models=models, combine=args.combine, step_deg=args.step_deg)
     files = plot_paper_study(study, str(out) + "/")
@@ -140,14 +143,18 @@ def cmd_paper(args) -> int:
 def cmd_verify(args) -> int:
     from swingdrive.te.study import verify
 
+    from swingdrive.te.api import ring_revolution
+
     cfg = load_config(args.config)
     errors = _errors_of(cfg) if cfg.errors else None
+    png_path = plot_path(args.plot)
+    ring_revolution(cfg.design, args.step_deg)  # a bad --step-deg is an error before any work starts
     print("verifying the models against the exact contact solution ...", file=sys.stderr)
     ver = verify(cfg.design, errors, step_deg=args.step_deg, combine=args.combine)
-    if args.plot:
+    if png_path:
         from swingdrive.plot.te_plots import plot_verification
 
-        plot_verification(ver, _out_path(args.plot, "--plot"))
+        plot_verification(ver, png_path)
     if args.json:
         print_json(ver.to_dict())
         return 0

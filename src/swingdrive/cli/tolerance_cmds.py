@@ -5,24 +5,14 @@ from __future__ import annotations
 import argparse
 import math
 import sys
-from pathlib import Path
 
 import numpy as np
 
-from swingdrive.cli.common import add_config_argument, print_json, print_table
+from swingdrive.cli.common import add_config_argument, out_path, plot_path, print_json, print_table
 from swingdrive.config import load_config
 from swingdrive.exceptions import ConfigError
 
 ARCSEC = math.pi / 180.0 / 3600.0  # [rad] per arc-second
-
-
-def _out_path(text: str, name: str) -> Path:
-    path = Path(text)
-    if path.is_dir():
-        raise ConfigError(f"{name}={text!r}: is a directory, expected a file path")
-    if not path.parent.exists():
-        raise ConfigError(f"{name}={text!r}: the folder {str(path.parent)!r} does not exist")
-    return path
 
 
 def _spec_rad(value, name="--spec-arcsec"):
@@ -78,8 +68,8 @@ def cmd_tolerance(args) -> int:
     cfg = load_config(args.config)
     spec = _tolerance_spec(cfg)
     spec_rad = _spec_rad(args.spec_arcsec)
-    csv_path = _out_path(args.csv, "--csv") if args.csv else None
-    plot_path = _out_path(args.plot, "--plot") if args.plot else None
+    csv_path = out_path(args.csv, "--csv") if args.csv else None
+    png_path = plot_path(args.plot)
     if args.exact_check and args.model == "exact":
         raise ConfigError("--exact-check: compares a first-order model with the exact one; use --model linear or paper")
     res = monte_carlo(cfg.design, spec, samples=args.samples, seed=args.seed, model=args.model, combine=args.combine,
@@ -87,10 +77,10 @@ def cmd_tolerance(args) -> int:
                       scheduler=args.scheduler, exact_check=args.exact_check, spec_rad=spec_rad, csv=csv_path,
                       store_limit=args.store_limit)
     summary = res.summary(spec_rad)
-    if plot_path:
+    if png_path:
         from swingdrive.plot.tolerance_plots import plot_tolerance_distribution
 
-        _save(plot_tolerance_distribution(res, spec_rad), plot_path)
+        _save(plot_tolerance_distribution(res, spec_rad), png_path)
     if args.json:
         if "exact_check" in summary:
             ex = dict(summary["exact_check"])
@@ -122,7 +112,7 @@ def cmd_tolerance(args) -> int:
         ex = summary["exact_check"]
         print(f"exact model on the first {ex['samples']} assemblies: peak-to-peak differs by at most "
               f"{ex['max_abs_diff_peak_to_peak_deg'] * 3600:.4f}\" ({100 * ex['max_rel_diff_peak_to_peak']:.3f} %)")
-    for f, what in ((csv_path, "per-assembly metrics"), (plot_path, "plot")):
+    for f, what in ((csv_path, "per-assembly metrics"), (png_path, "plot")):
         if f:
             print(f"{what} written to {f}")
     return 0
@@ -130,7 +120,7 @@ def cmd_tolerance(args) -> int:
 
 def cmd_sensitivity(args) -> int:
     cfg = load_config(args.config)
-    plot_path = _out_path(args.plot, "--plot") if args.plot else None
+    png_path = plot_path(args.plot)
     if args.method == "oat":
         from swingdrive.analysis.sensitivity import one_at_a_time
         from swingdrive.te import errors_from_table
@@ -140,10 +130,10 @@ def cmd_sensitivity(args) -> int:
             errors = errors_from_table(cfg.errors, cfg.design, base_dir=cfg.path.parent if cfg.path else None)
         res = one_at_a_time(cfg.design, errors, model=args.model or "paper", combine=args.combine or "single",
                             step_deg=args.step_deg)
-        if plot_path:
+        if png_path:
             from swingdrive.plot.tolerance_plots import plot_oat
 
-            _save(plot_oat(res), plot_path)
+            _save(plot_oat(res), png_path)
         if args.json:
             print_json(res.to_dict())
             return 0
@@ -163,10 +153,10 @@ def cmd_sensitivity(args) -> int:
             raise ConfigError("--combine single: Sobol indices are over a whole drive; use loaded or rigid")
         res = sobol_indices(cfg.design, _tolerance_spec(cfg), samples=args.samples, seed=args.seed, model=model,
                             combine=combine, metric=args.metric, step_deg=args.step_deg)
-        if plot_path:
+        if png_path:
             from swingdrive.plot.tolerance_plots import plot_sobol
 
-            _save(plot_sobol(res), plot_path)
+            _save(plot_sobol(res), png_path)
         if args.json:
             print_json(res.to_dict())
             return 0
@@ -175,8 +165,8 @@ def cmd_sensitivity(args) -> int:
         order = np.argsort(-res.ST)
         print_table([[res.groups[k], f"{res.S1[k]:.3f} +- {res.S1_conf[k]:.3f}", f"{res.ST[k]:.3f} +- {res.ST_conf[k]:.3f}"]
                      for k in order], ["error group", "S1 (first order)", "ST (total order)"])
-    if plot_path:
-        print(f"plot written to {plot_path}")
+    if png_path:
+        print(f"plot written to {png_path}")
     return 0
 
 

@@ -330,6 +330,11 @@ def identify_errors(analysis, design, *, groups=None, prior_mm: float = PRIOR_MM
         raise ConfigError(f"design: signed ratio {design.signed_ratio:g} differs from the analysis' {analysis.signed_ratio:g}")
     if not (isinstance(prior_mm, (int, float)) and math.isfinite(prior_mm) and prior_mm > 0):
         raise ConfigError(f"prior_mm={prior_mm!r}: must be a positive number [mm]")
+    for name, value in (("input_accuracy_arcsec", input_accuracy_arcsec), ("output_accuracy_arcsec", output_accuracy_arcsec)):
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not (math.isfinite(value) and value >= 0):
+            raise ConfigError(f"{name}={value!r}: must be a finite number >= 0 [arcsec]")
+    if groups is not None and len(groups) == 0:
+        raise ConfigError("groups=[]: give at least one error group (None: all)")
     if regularization is not None and not (math.isfinite(regularization) and regularization > 0):
         raise ConfigError(f"regularization={regularization!r}: must be a positive number")
     if groups is not None:

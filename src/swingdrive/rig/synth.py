@@ -38,6 +38,7 @@ from swingdrive.exceptions import ConfigError
 
 ARCSEC = 1.0 / 3600.0  # [deg]
 DEFAULT_CHUNK_ROWS = 1 << 20  # rows generated at a time: memory stays flat for 1e7-row files
+MAX_ROWS = 10**9  # rows of one recording: ~60 GB of CSV and ~25 min to write; a larger count is a typo
 INPUT_ACCURACY_ARCSEC = 2.0  # Wei 2020, sect. 6: input angle sensor +-2"
 OUTPUT_ACCURACY_ARCSEC = 10.0  # Wei 2020, sect. 6: output angle sensor +-10"
 DEFAULT_LINES = 18000  # a typical grating of that class (e.g. 18 000 lines per revolution)
@@ -161,8 +162,15 @@ class VirtualRig:
             raise ConfigError(f"angles={self.angles!r}: choose wrapped, cumulative or counts")
         if self.counter_bits is not None and not (isinstance(self.counter_bits, int) and 8 <= self.counter_bits <= 64):
             raise ConfigError(f"counter_bits={self.counter_bits!r}: must be an integer from 8 to 64")
+        if self.torque_Nm is not None:
+            finite("torque_Nm")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)) or self.seed < 0:
+            raise ConfigError(f"seed={self.seed!r}: must be an integer >= 0")
         if self.rows < 2:
             raise ConfigError(f"duration_s={self.duration_s:g} s at {self.sample_rate_hz:g} Hz gives fewer than 2 samples")
+        if self.rows > MAX_ROWS:
+            raise ConfigError(f"duration_s={self.duration_s:g} s at {self.sample_rate_hz:g} Hz gives {self.rows:.3g} samples; "
+                              f"a recording holds at most {MAX_ROWS:.0e} (shorten duration_s or lower sample_rate_hz)")
 
     @property
     def rows(self) -> int:

@@ -232,7 +232,10 @@ def _wg_profile(value, where: str, base_dir: Path | None) -> WGProfileError:
     check_keys(value, ("constant", "harmonics", "table"), where)
     const = _number(value.get("constant", 0.0), f"{where}.constant")
     harmonics = []
-    for k, h in enumerate(value.get("harmonics", [])):
+    harmonics_table = value.get("harmonics", [])
+    if not isinstance(harmonics_table, list):
+        raise ConfigError(f"{where}.harmonics={harmonics_table!r}: must be a list of tables")
+    for k, h in enumerate(harmonics_table):
         hw = f"{where}.harmonics[{k}]"
         h = as_table(h, hw)
         check_keys(h, ("order", "amplitude", "phase_deg"), hw)
