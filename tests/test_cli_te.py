@@ -81,3 +81,12 @@ def test_verify_reports_slope_two(capsys):
     for g, slope in data["linear_vs_exact_loglog_slope"].items():
         # over 1e-4..1e-1 mm the higher orders bend the fit up a little (measured 2.00-2.2)
         assert 1.9 < slope < 2.4, g
+
+
+def test_undercut_design_warns_on_stderr_and_keeps_json_clean(capsys, tmp_path):
+    cfg = tmp_path / "uc.toml"
+    cfg.write_text("[design]\nswing_coefficient = 0.26\n")  # above the paper drive's undercut limit (~0.23 rad)
+    code, out, err = run(capsys, "te", str(cfg), "--step-deg", "5", "--json")
+    assert code == 0
+    json.loads(out)  # stdout holds the JSON document only
+    assert err.startswith("swingdrive: warning: ring profile undercut")

@@ -153,3 +153,21 @@ def print_table(rows, headers=None) -> None:
         print("  ".join(c.ljust(w) for c, w in zip(row, widths)).rstrip())
         if headers and k == 0:
             print("  ".join("-" * w for w in widths))
+
+
+def warn(message: str) -> None:
+    """A warning on stderr (stdout stays clean for ``--json``)."""
+    print(f"swingdrive: warning: {message}", file=sys.stderr)
+
+
+def load_config_warned(path):
+    """:func:`swingdrive.config.load_config`, then a warning on stderr for each undercut profile: the
+    models assume one contact per roller, which an undercut (looping) profile does not give."""
+    from swingdrive.config import load_config
+    from swingdrive.geometry import profile_checks
+
+    cfg = load_config(path)
+    for message in profile_checks(cfg.design).messages():
+        warn(message)
+    return cfg
+

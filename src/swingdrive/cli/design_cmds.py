@@ -8,20 +8,15 @@ Angles are in degrees at the command line and in the output, lengths in mm.
 from __future__ import annotations
 
 import math
-import sys
 
 import numpy as np
 
-from swingdrive.cli.common import add_config_argument, bounded_number, parse_angle_list, positive_float, print_json, print_table
+from swingdrive.cli.common import add_config_argument, bounded_number, load_config_warned, parse_angle_list, positive_float, print_json, print_table, warn
 from swingdrive.config import load_config
 from swingdrive.exceptions import ConfigError, DesignError
 
 CHORD_TOL_RANGE_MM = (1e-6, 1.0)  # [mm] below 1 nm the polylines reach millions of vertices; above 1 mm they are not a profile
 DEFAULT_WG_ANGLES = ",".join(str(a) for a in range(0, 361, 15))  # one WG revolution = two tooth cycles
-
-
-def _warn(message: str) -> None:
-    print(f"swingdrive: warning: {message}", file=sys.stderr)
 
 
 def _fmt(value) -> str:
@@ -59,7 +54,7 @@ def cmd_design(args) -> int:
     if summary["undercut"] and args.strict:
         raise DesignError("; ".join(summary["warnings"]) + " (--strict)")
     for message in summary["warnings"]:
-        _warn(message)
+        warn(message)
     if args.json:
         print_json(summary)
     else:
@@ -74,7 +69,7 @@ def cmd_design(args) -> int:
 def cmd_kinematics(args) -> int:
     from swingdrive.kinematics import mesh_state
 
-    design = load_config(args.config).design
+    design = load_config_warned(args.config).design
     zb = design.movable_teeth
     if not 0 <= args.tooth < zb:
         raise ConfigError(f"--tooth={args.tooth}: must be in [0, {zb - 1}] (movable_teeth = {zb})")
@@ -172,7 +167,7 @@ def cmd_draw(args) -> int:
     angle = parse_angle_list(args.wg_angle, "--wg-angle")
     if angle.size != 1:
         raise ConfigError(f"--wg-angle={args.wg_angle!r}: give one angle in degrees")
-    design = load_config(args.config).design
+    design = load_config_warned(args.config).design
     fig = plot_profiles(design) if args.profiles else plot_drive(design, math.radians(float(angle[0])))
     try:
         save_figure(fig, args.out, dpi=args.dpi)

@@ -72,9 +72,9 @@ def _read_options(args):
 
 
 def _load(args):
-    from swingdrive.config import load_config
+    from swingdrive.cli.common import load_config_warned
 
-    return load_config(getattr(args, "config", None))
+    return load_config_warned(getattr(args, "config", None))
 
 
 def _analyze(args, design):

@@ -9,8 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from swingdrive.cli.common import add_config_argument, out_path, parse_angle_list, plot_path, print_json, print_table, to_jsonable
-from swingdrive.config import load_config
+from swingdrive.cli.common import add_config_argument, load_config_warned, out_path, parse_angle_list, plot_path, print_json, print_table, to_jsonable
 from swingdrive.exceptions import ConfigError
 
 
@@ -24,7 +23,7 @@ def _errors_of(cfg):
 def cmd_te(args) -> int:
     from swingdrive.te import transmission_error
 
-    cfg = load_config(args.config)
+    cfg = load_config_warned(args.config)
     errors = _errors_of(cfg)
     phi = np.radians(parse_angle_list(args.wg_angle)) if args.wg_angle else None
     csv_path = out_path(args.csv, "--csv") if args.csv else None
@@ -145,7 +144,7 @@ def cmd_verify(args) -> int:
 
     from swingdrive.te.api import ring_revolution
 
-    cfg = load_config(args.config)
+    cfg = load_config_warned(args.config)
     errors = _errors_of(cfg) if cfg.errors else None
     png_path = plot_path(args.plot)
     ring_revolution(cfg.design, args.step_deg)  # a bad --step-deg is an error before any work starts

@@ -8,8 +8,7 @@ import sys
 
 import numpy as np
 
-from swingdrive.cli.common import add_config_argument, out_path, plot_path, print_json, print_table
-from swingdrive.config import load_config
+from swingdrive.cli.common import add_config_argument, load_config_warned, out_path, plot_path, print_json, print_table
 from swingdrive.exceptions import ConfigError
 
 ARCSEC = math.pi / 180.0 / 3600.0  # [rad] per arc-second
@@ -65,7 +64,7 @@ def _save(fig, path):
 def cmd_tolerance(args) -> int:
     from swingdrive.analysis.tolerance import monte_carlo
 
-    cfg = load_config(args.config)
+    cfg = load_config_warned(args.config)
     spec = _tolerance_spec(cfg)
     spec_rad = _spec_rad(args.spec_arcsec)
     csv_path = out_path(args.csv, "--csv") if args.csv else None
@@ -119,7 +118,7 @@ def cmd_tolerance(args) -> int:
 
 
 def cmd_sensitivity(args) -> int:
-    cfg = load_config(args.config)
+    cfg = load_config_warned(args.config)
     png_path = plot_path(args.plot)
     if args.method == "oat":
         from swingdrive.analysis.sensitivity import one_at_a_time
@@ -173,7 +172,7 @@ def cmd_sensitivity(args) -> int:
 def cmd_allocate(args) -> int:
     from swingdrive.analysis.allocation import allocate
 
-    cfg = load_config(args.config)
+    cfg = load_config_warned(args.config)
     res = allocate(cfg.design, _tolerance_spec(cfg), spec_rad=_spec_rad(args.spec_arcsec), yield_target=args.yield_,
                    samples=args.samples, verify_samples=args.verify_samples, seed=args.seed, model=args.model,
                    combine=args.combine, step_deg=args.step_deg, bounds_factor=args.bounds_factor)
