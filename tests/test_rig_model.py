@@ -207,3 +207,20 @@ def test_model_curve_covers_one_period_and_fills_nothing_for_loaded_teeth():
     curve = model_curve(D, e, model="linear", step_deg=1.0)
     assert curve["period"] == pytest.approx(2 * math.pi * 6)  # one ring revolution = 6 WG turns
     assert curve["invalid"] == 0 and curve["wg_angle"].size == 2160
+
+
+def test_alignment_ties_resolve_to_the_smallest_shift():
+    """A model dominated by 4 lobes per revolution matches a measurement at lags 0, P/4, P/2, ...
+    almost equally well. A faint once-per-revolution term (0.1 % of the amplitude, noise-level) that
+    favours the P/4 lag must not move the comparison by a quarter turn: ties within TIE_RTOL resolve
+    to the smallest shift. A real shift still wins."""
+    import numpy as np
+
+    from swingdrive.rig.compare import align_by_cross_correlation
+
+    theta = np.arange(4096) * 2 * np.pi / 4096
+    model = np.sin(4 * theta) + 1e-3 * np.sin(theta)
+    measured = np.sin(4 * theta) + 1e-3 * np.sin(theta - np.pi / 2)  # faint term a quarter turn later
+    assert abs(align_by_cross_correlation(measured, model)) < 0.01  # bins; the faint term nudges the sub-bin fit
+    shifted = np.roll(np.sin(4 * theta) + 0.3 * np.cos(8 * theta), 37)  # a real delay of 37 bins
+    assert abs(align_by_cross_correlation(shifted, np.sin(4 * theta) + 0.3 * np.cos(8 * theta)) - 37) < 1e-6

@@ -65,12 +65,18 @@ class Comparison:
         }
 
 
+TIE_RTOL = 1e-3  # cross-correlation peaks within 0.1 % of the best are ties: below the noise of a
+# synchronous average, and far below the drop to a genuinely worse alignment
+
+
 def align_by_cross_correlation(measured, model, max_shift_bins=None):
     """Lag ``k`` [bins, fractional] such that ``model`` shifted by ``k`` best matches ``measured``.
 
     Both are periodic sequences of the same length ``P``; the shifted model is
     ``model(theta - k * delta)``. The peak of the circular cross-correlation (via FFT) is refined
-    by a parabola through it and its neighbours.
+    by a parabola through it and its neighbours. A periodic model matches itself at several lags;
+    peaks within :data:`TIE_RTOL` of the best resolve to the smallest shift, so that a drive whose
+    encoder zeros agree with the model is compared unshifted.
     """
     m = np.asarray(measured, float) - np.mean(measured)
     g = np.asarray(model, float) - np.mean(model)
@@ -80,7 +86,10 @@ def align_by_cross_correlation(measured, model, max_shift_bins=None):
     lags = np.where(lags > P // 2, lags - P, lags)
     if max_shift_bins is not None:
         xc = np.where(np.abs(lags) <= max_shift_bins, xc, -np.inf)
-    k = int(np.argmax(xc))
+    best = xc.max()
+    peaks = (xc >= np.roll(xc, 1)) & (xc >= np.roll(xc, -1)) & (xc >= best - TIE_RTOL * abs(best))
+    cand = np.flatnonzero(peaks)
+    k = int(cand[np.argmin(np.abs(lags[cand]))]) if cand.size else int(np.argmax(xc))
     y0, y1, y2 = xc[(k - 1) % P], xc[k], xc[(k + 1) % P]
     frac = 0.0
     if np.isfinite(y0) and np.isfinite(y2) and (y0 - 2 * y1 + y2) < 0:
