@@ -111,3 +111,12 @@ def test_cli_allocate(capsys):
     assert main(["allocate", "--spec-arcsec", "40", "--yield", "95"]) == 2
     err = capsys.readouterr().err
     assert "yield=95.0: must lie strictly between 0 and 1" in err and err.count("\n") == 1
+
+
+def test_groups_without_influence_are_released_to_their_bound_and_named():
+    """In the loaded paper drive the eccentricities cancel to first order (docs/model.md): the
+    optimiser lets them go to the loosest allowed tolerance and the result names them."""
+    tab = {"ring_profile": {"tolerance": 0.006}, "wg_eccentricity": {"tolerance": 0.006}}
+    res = allocate(D, tab, spec_rad=40 * ARCSEC, yield_target=0.9, **FAST)
+    assert res.at_upper_bound == ["wg_eccentricity"]
+    assert res.to_dict()["at_upper_bound"] == ["wg_eccentricity"]

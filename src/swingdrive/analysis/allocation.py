@@ -65,6 +65,7 @@ from swingdrive.analysis.defaults import DEFAULT_OPT_SAMPLES, DEFAULT_VERIFY_SAM
 from swingdrive.exceptions import ConfigError
 
 DEFAULT_BOUNDS_FACTOR = 10.0  # a tolerance may move a decade either way from the drawing's value
+AT_BOUND_RTOL = 0.05  # a group within 5 % of its loosest bound counts as released by the optimiser
 FD_STEP = 1e-3  # finite-difference step in log t: 0.1 % changes, larger than the kinks of the quantile
 MAX_ITER = 100  # SLSQP iterations: on the paper drive it converges in ~30; the rest is headroom
 FTOL = 1e-3  # relative cost change at which SLSQP stops: 0.1 %, below the ~1.5 % by which the noise of
@@ -108,6 +109,16 @@ class AllocationResult:
     margin: float = 0.0
     converged: bool = False
     info: dict = field(default_factory=dict)
+    bounds_factor: float = DEFAULT_BOUNDS_FACTOR
+
+    @property
+    def at_upper_bound(self) -> list:
+        """Groups allocated at their loosest allowed tolerance (``bounds_factor`` x start): the metric
+        barely depends on them under this model, so the optimiser lets them go (for example the
+        eccentricities, which cancel to first order in the loaded drive). "At" means within
+        :data:`AT_BOUND_RTOL`: the final common rescaling to the yield moves every tolerance a little."""
+        return [g for g, t in self.tolerances.items()
+                if t >= (1.0 - AT_BOUND_RTOL) * self.initial_tolerances[g] * self.bounds_factor]
 
     def to_dict(self) -> dict:
         return {
@@ -129,6 +140,7 @@ class AllocationResult:
             "message": self.message,
             "evaluations": self.evaluations,
             "optimizer": dict(self.info.get("slsqp", {})),
+            "at_upper_bound": self.at_upper_bound,
         }
 
 
@@ -270,7 +282,7 @@ def allocate(design, tolerances: ToleranceSpec | dict | None = None, *, spec_rad
                       "iterations": int(sol.nit), "ftol": FTOL, "maxiter": MAX_ITER}}
     return AllocationResult(spec_rad, float(yield_target), tol, cost_f, cost(y), {g: float(v) for g, v in zip(groups, t0)},
                             cost(np.log(t0)), predicted, ver["yield"], ver["ci"], verify_samples, allocated,
-                            bool(feasible), msg, evaluations[0], level, margin, converged, info)
+                            bool(feasible), msg, evaluations[0], level, margin, converged, info, bounds_factor)
 
 
 def _z() -> float:

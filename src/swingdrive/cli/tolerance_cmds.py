@@ -190,6 +190,10 @@ def cmd_allocate(args) -> int:
     print(f"calibrated for a yield of {100 * res.design_yield:.2f} % (target + {100 * res.margin:.2f} % margin, so that "
           f"the verification meets the target with 97.5 % confidence)")
     print(res.message)
+    if res.at_upper_bound:
+        print(f"at the loosest allowed tolerance ({args.bounds_factor:g} x start): {', '.join(res.at_upper_bound)}; "
+              f"the peak-to-peak TE of the {args.combine} drive barely depends on them under the {args.model} model, "
+              f"so set them from other needs (load sharing, backlash, assembly)")
     return 0 if res.success else 1
 
 
