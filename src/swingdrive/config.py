@@ -151,3 +151,20 @@ def as_table(value: Any, where: str) -> dict:
     if not isinstance(value, dict):
         raise ConfigError(f"{where}={value!r}: must be a table {{...}}")
     return value
+
+
+def harmonic_entries(harmonics, where: str) -> list:
+    """Check a list of ``{order, ...}`` tables (WG profile harmonics) and return ``(where_k, table, order)``
+    for each: the list must be a list, each entry a table with a positive integer ``order``."""
+    if not isinstance(harmonics, list):
+        raise ConfigError(f"{where}={harmonics!r}: must be a list of tables")
+    out = []
+    for k, h in enumerate(harmonics):
+        hw = f"{where}[{k}]"
+        h = as_table(h, hw)
+        order = h.get("order")
+        if isinstance(order, bool) or not isinstance(order, int) or order < 1:
+            raise ConfigError(f"{hw}.order={order!r}: must be a positive integer")
+        out.append((hw, h, order))
+    return out
+

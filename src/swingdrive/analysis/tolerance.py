@@ -65,7 +65,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from scipy import stats
 
-from swingdrive.config import as_table, check_keys, require_number
+from swingdrive.config import as_table, check_keys, harmonic_entries, require_number
 from swingdrive.analysis.defaults import DEFAULT_SAMPLES
 from swingdrive.exceptions import ConfigError
 from swingdrive.te.api import influence_matrix, ring_revolution, transmission_error
@@ -345,15 +345,7 @@ def tolerances_from_table(table: dict | None, design) -> ToleranceSpec:
     wg_orders: list[int] = []
     wg = table.get("wg_profile")
     if isinstance(wg, dict):
-        harmonics = wg.get("harmonics", [])
-        if not isinstance(harmonics, list):
-            raise ConfigError(f"[tolerances].wg_profile.harmonics={harmonics!r}: must be a list of tables")
-        for k, h in enumerate(harmonics):
-            hw = f"[tolerances].wg_profile.harmonics[{k}]"
-            h = as_table(h, hw)
-            order = h.get("order")
-            if isinstance(order, bool) or not isinstance(order, int) or order < 1:
-                raise ConfigError(f"{hw}.order={order!r}: must be a positive integer")
+        for hw, _, order in harmonic_entries(wg.get("harmonics", []), "[tolerances].wg_profile.harmonics"):
             if order in wg_orders:
                 raise ConfigError(f"{hw}.order={order}: given twice; one entry per harmonic order")
             wg_orders.append(order)

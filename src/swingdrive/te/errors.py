@@ -31,7 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
-from swingdrive.config import as_table, check_keys, require_number
+from swingdrive.config import as_table, check_keys, harmonic_entries, require_number
 from swingdrive.exceptions import ConfigError
 
 ERROR_KEYS = ("wg_eccentricity", "wg_profile", "rod_eccentricity", "rod_length", "ring_eccentricity", "ring_profile")
@@ -232,16 +232,8 @@ def _wg_profile(value, where: str, base_dir: Path | None) -> WGProfileError:
     check_keys(value, ("constant", "harmonics", "table"), where)
     const = _number(value.get("constant", 0.0), f"{where}.constant")
     harmonics = []
-    harmonics_table = value.get("harmonics", [])
-    if not isinstance(harmonics_table, list):
-        raise ConfigError(f"{where}.harmonics={harmonics_table!r}: must be a list of tables")
-    for k, h in enumerate(harmonics_table):
-        hw = f"{where}.harmonics[{k}]"
-        h = as_table(h, hw)
+    for hw, h, order in harmonic_entries(value.get("harmonics", []), f"{where}.harmonics"):
         check_keys(h, ("order", "amplitude", "phase_deg"), hw)
-        order = h.get("order")
-        if isinstance(order, bool) or not isinstance(order, int) or order < 1:
-            raise ConfigError(f"{hw}.order={order!r}: must be a positive integer")
         amp = _number(h.get("amplitude", 0.0), f"{hw}.amplitude")
         ph = math.radians(require_number(h.get("phase_deg", 0.0), f"{hw}.phase_deg", unit="deg"))
         harmonics.append((order, amp, ph))
