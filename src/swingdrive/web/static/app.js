@@ -165,6 +165,13 @@ function fmt(v) {
   return String(v);
 }
 
+// TE below a micro-arcsecond is round-off of a cancellation (e.g. the eccentricities in the loaded
+// drive), not a result: show it as 0 rather than as 1.6e-13
+const ARCSEC_FLOOR = 1e-6;
+function arcsec(v) {
+  return typeof v === "number" && Math.abs(v) < ARCSEC_FLOOR ? 0 : v;
+}
+
 function table(t, headers, rows) {
   t.innerHTML = "";
   const h = t.createTHead().insertRow();
@@ -301,7 +308,7 @@ function drawTE() {
   const marker = state.drawing ? state.drawing.frames.ring_angle_deg[state.frame] : undefined;
   lineChart(svg, series, { xlabel: "ring angle [deg]", ylabel: "TE [arcsec]", marker, legend: $("#te-legend") });
   table($("#te-table"), ["error", "max |TE| [arcsec]", "peak-to-peak [arcsec]"],
-    te.table.map((r) => [r.name, r.max_abs_arcsec, r.peak_to_peak_arcsec]));
+    te.table.map((r) => [r.name, arcsec(r.max_abs_arcsec), arcsec(r.peak_to_peak_arcsec)]));
 }
 
 function histogram(svg, counts, edges, marks) {
