@@ -36,6 +36,7 @@ Near the dwell points ``u = 0, pi`` the moment arm ``OT`` vanishes and both mode
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -67,6 +68,7 @@ def valid_mask(design, state: MeshState):
     return np.abs(state.OT) >= DWELL_FRACTION * ot_max
 
 
+@functools.lru_cache(maxsize=64)  # a Design is frozen and hashable; every model call asks again
 def _ot_max(design) -> float:
     phi = np.linspace(0.0, 2.0 * np.pi / design.waves, 721)
     return float(np.abs(mesh_state(design, phi, [0]).OT).max())
