@@ -355,6 +355,10 @@ def register(subparsers) -> None:
     _add_read_options(i)
     i.set_defaults(func=cmd_identify)
 
+    from swingdrive.cli.rigtest_cmds import register_rig_tests  # hysteresis, bidirectional (issue 10)
+
+    register_rig_tests(sub, _add_read_options)
+
 
 def _add_analysis_options(p):
     g = p.add_argument_group("analysis")

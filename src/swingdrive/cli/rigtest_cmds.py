@@ -1,0 +1,131 @@
+"""``swingdrive rig hysteresis`` and ``swingdrive rig bidirectional``: the datasheet tests.
+
+* ``rig hysteresis FILE --rated-torque T_R [--thresholds T1,T2] [--plot FILE]``: lost motion, hysteresis
+  loss, torsional rigidity, K1–K3 from a torque–angle test;
+* ``rig bidirectional FILE [--config CONFIG] [--plot FILE]``: transmission accuracy over one output
+  revolution, the forward/backward difference and the repeatability across runs.
+
+Registered into the ``rig`` group by :mod:`swingdrive.cli.rig_cmds`. The commands only parse, call
+:mod:`swingdrive.rig` and print. A bad recording is one line on stderr and exit code 2.
+"""
+
+from __future__ import annotations
+
+from swingdrive.cli.common import plot_path, print_json, print_table
+from swingdrive.exceptions import DataError
+
+
+def _fmt(v, spec=".4g"):
+    return "-" if v is None else format(v, spec)
+
+
+def cmd_hysteresis(args) -> int:
+    from swingdrive.cli.rig_cmds import _read_options
+    from swingdrive.rig.hysteresis import analyze_hysteresis, parse_thresholds
+    from swingdrive.rig.testio import as_test_error
+
+    png = plot_path(args.plot)
+    th = parse_thresholds(args.thresholds)
+    try:
+        r = analyze_hysteresis(args.file, args.rated_torque, th, _read_options(args))
+    except DataError as exc:
+        raise as_test_error(exc) from None
+    if png:
+        from swingdrive.rig.plot_tests import plot_hysteresis
+
+        plot_hysteresis(r, png)
+    if args.json:
+        print_json(r.to_dict())
+        return 0
+    print(f"rig hysteresis: {r.source} ({r.rows_used} rows, rated torque {r.rated_torque_Nm:g} N m, "
+          f"turning points {r.peak_torque_Nm[0]:.4g} / {r.peak_torque_Nm[1]:.4g} N m)")
+    rows = [
+        ["lost motion", _fmt(r.lost_motion_arcmin), "arcmin", "mid-points at +-3 % T_R"],
+        ["hysteresis loss", _fmt(r.hysteresis_loss_arcmin), "arcmin", "loop width at 0 N m"],
+        ["torsional rigidity", _fmt(r.rigidity_Nm_per_arcmin), "N m/arcmin",
+         f"mid-line secant {r.rigidity_range_Nm[0]:.4g}..{r.rigidity_range_Nm[1]:.4g} N m "
+         f"(+ half {r.rigidity_halves_Nm_per_arcmin[0]:.4g}, - half {r.rigidity_halves_Nm_per_arcmin[1]:.4g})"],
+    ]
+    if r.k_Nm_per_arcmin:
+        t1, t2 = r.thresholds_Nm
+        for j, (lo, hi) in enumerate(((0, t1), (t1, t2), (t2, r.rated_torque_Nm))):
+            rows.append([f"K{j + 1}", _fmt(r.k_Nm_per_arcmin[j]), "N m/arcmin", f"mid-line secant {lo:g}..{hi:g} N m"])
+    rows.append(["repeatability", _fmt(r.repeatability_arcmin), "arcmin", "largest spread of a branch reading over cycles"])
+    rows.append(["cycles used", str(r.cycles_used), "", ""])
+    print_table(rows, ["figure", "value", "unit", "read as"])
+    if r.cycles_used > 1:
+        print_table([[str(c["cycle"]), _fmt(c["lost_motion_arcmin"]), _fmt(c["hysteresis_loss_arcmin"]), _fmt(c["rigidity_Nm_per_arcmin"])]
+                     for c in r.per_cycle], ["cycle", "lost motion [arcmin]", "hysteresis loss [arcmin]", "rigidity [N m/arcmin]"])
+    for line in r.repairs:
+        print(f"  repaired: {line}")
+    for line in r.notes:
+        print(f"  note: {line}")
+    if args.plot:
+        print(f"  plot: {args.plot}")
+    return 0
+
+
+def cmd_bidirectional(args) -> int:
+    from swingdrive.cli.rig_cmds import _load, _read_options
+    from swingdrive.rig.bidirectional import analyze_bidirectional
+    from swingdrive.rig.testio import as_test_error
+
+    cfg = _load(args)
+    png = plot_path(args.plot)
+    try:
+        r = analyze_bidirectional(args.file, cfg.design, _read_options(args), bins_per_rev=args.bins_per_rev)
+    except DataError as exc:
+        raise as_test_error(exc) from None
+    if png:
+        from swingdrive.rig.plot_tests import plot_bidirectional
+
+        plot_bidirectional(r, png)
+    if args.json:
+        print_json(r.to_dict())
+        return 0
+    print(f"rig bidirectional: {r.source} ({r.rows_used} rows; {r.runs_forward} forward and {r.runs_backward} backward run(s) "
+          f"over one output revolution, ratio {r.signed_ratio:g})")
+    rows = [
+        ["transmission accuracy", _fmt(r.transmission_accuracy_arcsec), "arcsec", "largest + plus largest - deviation over one revolution (worse direction)"],
+        ["  forward", _fmt(r.accuracy_forward_arcsec), "arcsec", f"+{r.forward_positive_arcsec:.4g} / -{r.forward_negative_arcsec:.4g}"],
+        ["  backward", _fmt(r.accuracy_backward_arcsec), "arcsec", f"+{r.backward_positive_arcsec:.4g} / -{r.backward_negative_arcsec:.4g}"],
+        ["lost motion in motion", _fmt(r.lost_motion_in_motion_arcsec), "arcsec",
+         f"mean backward - forward (range {r.difference_min_arcsec:.4g} .. {r.difference_max_arcsec:.4g})"],
+        ["repeatability", _fmt(r.repeatability_arcsec), "arcsec", "largest spread across runs of one direction"],
+    ]
+    print_table(rows, ["figure", "value", "unit", "read as"])
+    for line in r.repairs:
+        print(f"  repaired: {line}")
+    for line in r.notes:
+        print(f"  note: {line}")
+    if args.plot:
+        print(f"  plot: {args.plot}")
+    return 0
+
+
+def register_rig_tests(sub, add_read_options) -> None:
+    """Add ``hysteresis`` and ``bidirectional`` to the ``rig`` subcommands."""
+    from swingdrive.cli.common import bounded_number
+
+    h = sub.add_parser("hysteresis", help="hysteresis (torque-angle) test: lost motion, hysteresis loss, rigidity, K1-K3",
+                       description="Datasheet figures from a torque-angle test (MODEL.md sect. 9, GB/T 40731): one shaft "
+                                   "locked, torque ramped through +-T_R; the angle is the output column, the torque torque_Nm.")
+    h.add_argument("file", help="recording: CSV, CSV.gz or Parquet with time, angle and torque")
+    h.add_argument("--rated-torque", required=True, type=bounded_number("--rated-torque", unit="N m", minimum=0, min_inclusive=False),
+                   help="rated torque T_R [N m]")
+    h.add_argument("--thresholds", default=None, metavar="T1,T2", help="torques [N m] bounding K1 (0..T1), K2 (T1..T2), K3 (T2..T_R)")
+    h.add_argument("--plot", default=None, metavar="FILE", help="figure of the loop with each figure marked (PNG, PDF, SVG)")
+    h.add_argument("--json", action="store_true", help="print the result as JSON")
+    add_read_options(h)
+    h.set_defaults(func=cmd_hysteresis)
+
+    b = sub.add_parser("bidirectional", help="bidirectional TE test: transmission accuracy, lost motion in motion, repeatability",
+                       description="A run forward over at least one output revolution and back (repeated for repeatability).")
+    b.add_argument("file", help="recording: CSV, CSV.gz or Parquet with time, input and output angles")
+    b.add_argument("--config", default=None, help="TOML config of the drive (default: the paper's drive)")
+    b.add_argument("--bins-per-rev", type=bounded_number("--bins-per-rev", integer=True, minimum=36, maximum=1 << 16), default=3600,
+                   help="points per output revolution (3600: 0.1 deg)")
+    b.add_argument("--plot", default=None, metavar="FILE", help="figure of the runs and their difference")
+    b.add_argument("--json", action="store_true", help="print the result as JSON")
+    add_read_options(b)
+    b.set_defaults(func=cmd_bidirectional)
