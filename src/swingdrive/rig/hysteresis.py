@@ -177,7 +177,7 @@ def find_turning_points(torque: np.ndarray, rated_torque: float):
     excursions = [(a, b, state[a]) for a, b in zip(starts, ends) if state[a] != 0]
     if not excursions:
         return np.empty(0, int), torque
-    k = max(1, int(SMOOTH_FRACTION * np.median([b - a for a, b, _ in excursions])))
+    k = 2 * int(0.5 * SMOOTH_FRACTION * np.median([b - a for a, b, _ in excursions])) + 1  # odd: centred, no lag
     smooth = _moving_average(torque, k)
     turns = []
     for j, (a, b, s) in enumerate(excursions):
