@@ -15,7 +15,7 @@ BENCH = Path(__file__).resolve().parents[1] / "benchmarks"
 @pytest.mark.parametrize("script, figures", [
     ("te_bench.py", ["linear:", "exact:", "matmul"]),
     ("tolerance_bench.py", ["fraction_of_matmul_rate:"]),
-    ("rig_bench.py", ["analyze", "peak RSS"]),
+    ("rig_bench.py", ["analyze", "peak RSS", "hysteresis"]),
 ])
 def test_benchmark_quick_mode_prints_its_figures(script, figures):
     out = subprocess.run([sys.executable, str(BENCH / script), "--quick"], capture_output=True, text=True, timeout=600)

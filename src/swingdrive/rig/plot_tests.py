@@ -74,7 +74,7 @@ def plot_hysteresis(r, path=None):
     z = 0.1 * T_R
     t_p, (_, _, m_p) = _mid(r, 0.03 * T_R)
     t_n, (_, _, m_n) = _mid(r, -0.03 * T_R)
-    t_0, (u0, d0, _) = _mid(r, 0.0)
+    _, (u0, d0, _) = _mid(r, 0.0)
     a2.plot([t_p, t_n], [m_p, m_n], "s", color="tab:red", ms=6, label=f"mid-points at +-3 % T_R: lost motion {r.lost_motion_arcmin:.4g}'")
     a2.annotate("", xy=(t_p, m_p), xytext=(t_p, m_n), arrowprops={"arrowstyle": "<->", "color": "tab:red", "lw": 1.4})
     a2.plot([t_n, t_p], [m_n, m_n], ":", color="tab:red", lw=1.0)
@@ -110,13 +110,15 @@ def plot_bidirectional(r, path=None):
         a1.plot(x, e, color="tab:blue", lw=0.9, alpha=0.8, label="forward runs" if k == 0 else None)
     for k, e in enumerate(r.backward_arcsec):
         a1.plot(x, e, color="tab:orange", lw=0.9, alpha=0.8, label="backward runs" if k == 0 else None)
-    f = r.forward_arcsec.mean(axis=0)
-    for e, lab, col in ((f, "forward", "tab:blue"),):
+    for e, start, col in ((r.forward_arcsec.mean(axis=0), 0, "tab:blue"), (r.backward_arcsec.mean(axis=0), -1, "tab:orange")):
         i_max, i_min = int(np.argmax(e)), int(np.argmin(e))
-        a1.plot([x[i_max], x[i_min]], [e[i_max], e[i_min]], "v", color=col, ms=7)
+        a1.plot([x[i_max]], [e[i_max]], "^", color=col, mec="k", ms=9, zorder=5)
+        a1.plot([x[i_min]], [e[i_min]], "v", color=col, mec="k", ms=9, zorder=5)
+        a1.plot([x[start]], [e[start]], "o", color=col, mec="k", ms=7, zorder=5)
+    a1.plot([], [], "^", color="w", mec="k", label="largest + / - deviation of the mean (from the start, o)")
     a1.set_ylabel("output deviation [arcsec]")
     a1.set_title(f"transmission accuracy {r.transmission_accuracy_arcsec:.4g}\" (forward {r.accuracy_forward_arcsec:.4g}\", "
-                 f"backward {r.accuracy_backward_arcsec:.4g}\"); markers: largest + and - deviation")
+                 f"backward {r.accuracy_backward_arcsec:.4g}\")")
     a1.legend(loc="upper right", fontsize=8)
     a1.grid(alpha=0.3)
     d = r.difference_arcsec
