@@ -1,4 +1,4 @@
-"""Configuration files (TOML): ``[design]``, ``[errors]``, ``[tolerances]``.
+"""Configuration files (TOML): ``[design]``, ``[errors]``, ``[tolerances]``, ``[rig]``, ``[load]``.
 
 One file describes a drive and what is wrong with it. Every key is checked: an unknown or
 misspelt key is an error that names it and lists the valid ones, never silently ignored. An empty
@@ -24,7 +24,7 @@ else:  # pragma: no cover
 from swingdrive.design import Design
 from swingdrive.exceptions import ConfigError
 
-SECTIONS = ("design", "errors", "tolerances", "rig")
+SECTIONS = ("design", "errors", "tolerances", "rig", "load")
 
 
 def check_keys(table: dict, allowed, where: str) -> None:
@@ -64,6 +64,7 @@ class Config:
     tolerances: dict = field(default_factory=dict)
     rig: dict = field(default_factory=dict)
     path: Path | None = None
+    load: Any = None  # the parsed [load] table, a swingdrive.load.LoadSpec (defaults when absent)
 
 
 def parse_config(data: dict, path: Path | None = None) -> Config:
@@ -77,7 +78,15 @@ def parse_config(data: dict, path: Path | None = None) -> Config:
         tolerances=dict(data.get("tolerances", {})),
         rig=dict(data.get("rig", {})),
         path=path,
+        load=load_spec_from_table(data.get("load")),
     )
+
+
+def load_spec_from_table(table):
+    """Parse the ``[load]`` table into a :class:`swingdrive.load.LoadSpec` (see :mod:`swingdrive.load.spec`)."""
+    from swingdrive.load.spec import load_spec_from_table as parse
+
+    return parse(table)
 
 
 def load_config(path: str | Path | None, *, validate: bool = True) -> Config:

@@ -1,0 +1,393 @@
+"""Quasi-static equilibrium of the loaded drive (MODEL.md sect. 9).
+
+The WG is held at ``phi``; the ring carries a transmitted torque ``T`` [N·m] (``T > 0`` drives the
+ring forward against a resisting load). Each movable tooth is one rigid body (rod + roller) turning
+about its pivot, with two contacts that push and never pull: ``M`` (roller on the WG) and ``N``
+(roller on the ring). Friction is left out.
+
+Small displacements about the kinematic position: rod rotation ``dbeta``, ring rotation
+``dtheta`` (one for all teeth). With ``a = dO1/dbeta . n_H = O2U`` and ``b = dO1/dbeta . n_K = O2V``
+(``dO1/dbeta = J (O1 - O2)``) the normal approaches (compression > 0) are
+
+    c_H = -a dbeta,   c_K = b dbeta + OT_s (e - dtheta)
+
+where ``OT_s = s OT`` is the ring moment arm in the sense of forward rotation (``s`` = +1 if the
+ring turns with the WG) and ``e`` the tooth's kinematic TE (the ring angle at which it just
+touches both members, from any model, TE sign: negative = ring behind). The rod's moment balance
+about its pivot is ``P_H a = P_K b``, so ``P_H = rho P_K`` with ``rho = O2V / O2U`` (> 0 on a
+valid drive: the WG pushes the roller out, the roller pushes the ring). Eliminating ``dbeta``,
+the tooth's total approach ``s_j = c_K + rho c_H = g_j - OT_s dtheta`` with the *gap*
+``g_j = OT_s e_j`` [mm] (interference > 0), and for a contact law ``c = C P^m`` per contact
+
+    s_j = P_K^m (C_K + C_H rho^(1+m))       (m = 1 linear, m = 0.9 Palmgren)
+
+which inverts in closed form: the tooth force is an explicit, increasing function of its approach.
+The ring balance ``sum_j OT_s,j P_K,j(g_j - OT_s,j dtheta) = 1000 T`` [N·mm] is a monotone
+(decreasing) function of ``dtheta``: it is solved per WG angle and torque by a safeguarded Newton
+iteration inside a bracket, vectorised over all angles and torques at once. Teeth with
+``OT_s > 0`` (the lift interval) carry forward torque, those with ``OT_s < 0`` reverse torque;
+interference gives preload (forces at ``T = 0``), never a jam.
+
+The gap stays finite at the dwell points where ``e`` does not: where the TE model masks a tooth
+(``|OT|`` below 15 % of its maximum, or no exact contact) the gap is taken from the linear model
+(:func:`linear_gap`), which needs no division by ``OT``.
+
+Outputs per tooth: ring and WG contact forces [N], Hertz maximum pressures [MPa], half-widths
+[mm] and relative radii ``R'`` [mm] (``R' = r (1 - r k)``, ``k`` the pitch-curve curvature,
+positive where the profile is convex toward the roller: see :func:`relative_radius`); per angle
+and torque: ``dtheta`` [rad], the WG input torque ``T_in = sum P_H OR`` [N·m] (``T_in i = T`` for
+the error-free drive, whatever the law) and the tangent torsional stiffness
+``K = -dT/d(dtheta) = sum OT_s^2 dP_K/ds`` [N·m/rad]. A structure stiffness (housing, shafts,
+bearings) in series adds ``-T / K_s`` to ``dtheta``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from swingdrive.exceptions import ConfigError
+from swingdrive.geometry import dot, outward_curvature, rotate, unit
+from swingdrive.kinematics import mesh_state
+from swingdrive.load.spec import (
+    PALMGREN_FORCE_EXP,
+    LoadSpec,
+    _palmgren_factor,
+    hertz_line_contact,
+)
+
+RAD_PER_ARCMIN = np.pi / 10800.0
+RAD_PER_ARCSEC = np.pi / 648000.0
+MAX_ITER = 200  # safeguarded Newton: ~6-10 iterations in practice, bisection fallback bounds the rest
+TOL_REL = 1e-13  # relative torque residual at which a point counts as solved (round-off ~1e-15)
+ARM_FLOOR = 1e-9  # |OT_s| [mm] below which a tooth gives the ring no torque (exactly at a dwell)
+
+
+# --- geometry of each tooth -------------------------------------------------------------------
+
+
+def relative_radius(design, u, member: str):
+    """Relative radius ``R'`` [mm] of the roller and the actual profile of ``member`` at phase ``u``.
+
+    The actual profile is the offset of the pitch curve by ``r`` and shares its centre of
+    curvature. With ``k`` the pitch-curve curvature, positive where the profile is convex toward
+    the roller (toward the axis for the WG, away from it for the ring: a ring tooth tip), the
+    profile radius is ``1/k - r`` and ``1/R' = 1/r + k / (1 - r k)``, i.e. ``R' = r (1 - r k)``:
+    MODEL.md sect. 9's ``1/R' = 1/r + 1/(rho_p - r)`` (convex) and ``1/r - 1/(rho_p + r)``
+    (concave) in one formula. ``R' <= 0`` would mean an undercut profile.
+    """
+    kappa = outward_curvature(design, u, member)  # > 0 where the pitch curve bends away from the axis
+    k = -kappa if member == "wg" else kappa
+    r = design.roller_radius
+    return r * (1.0 - r * k)
+
+
+def linear_gap(design, errors, state):
+    """Gap ``g_j = OT_s e_j`` [mm] of every tooth from the linear model, finite at the dwell points.
+
+    From the linearised contact conditions (:mod:`swingdrive.te.first_order`):
+    ``g = rho (n_H.e_H + w_H - n_H.dO2 - dl e_rod.n_H) + n_K.dO2 + dl e_rod.n_K - n_K.e_K + e_delta
+    + R_k e_r.n_K + s OT P_k / rho_p`` with ``rho = O2V / O2U`` (the eccentricities taken in their
+    body frames), i.e. ``OT_s`` times the linear model's TE wherever that is defined.
+    """
+    from swingdrive.te.first_order import ring_space
+
+    s = design.direction
+    phi = state.wg_angle[:, None]
+    eta = phi / design.signed_ratio
+    t = state.teeth
+    rho = state.O2V / state.O2U
+    e_rod = unit(state.O1 - state.O2)
+    n_h_body = rotate(state.n_H, -phi)
+    n_k_body = rotate(state.n_K, -eta)
+    m_body = rotate(state.M, -phi)
+    psi = np.mod(np.arctan2(m_body[..., 1], m_body[..., 0]), 2.0 * np.pi)
+    space = ring_space(design, state.phase, t)
+    d_o2 = errors.rod_ecc[t][None, :, :]
+    dl = errors.rod_length[t][None, :]
+    wg_side = dot(n_h_body, errors.wg_ecc) + errors.wg_profile(psi) - dot(state.n_H, d_o2) - dl * dot(e_rod, state.n_H)
+    ring_side = dot(state.n_K, d_o2) + dl * dot(e_rod, state.n_K) - dot(n_k_body, errors.ring_ecc) + errors.ring_form
+    ring_side = ring_side + errors.ring_radial[space] * dot(unit(state.N), state.n_K)
+    ring_side = ring_side + s * state.OT * errors.ring_pitch[space] / design.pitch_radius
+    return rho * wg_side + ring_side
+
+
+@dataclass(frozen=True)
+class ToothSet:
+    """What the equilibrium needs of every tooth at every WG angle; arrays ``(n_phi, n_teeth)``.
+
+    Attributes
+    ----------
+    wg_angle : ndarray (n_phi,) [rad]
+    teeth : ndarray (n_teeth,)
+    arm : ndarray [mm]: ``OT_s = s OT``, ring moment arm in the forward sense
+    arm_wg : ndarray [mm]: ``OR``, WG moment arm
+    rho : ndarray [-]: ``P_H / P_K = O2V / O2U``
+    gap : ndarray [mm]: ``g = OT_s e`` (interference > 0)
+    compliance : ndarray: ``C`` of ``s = C P_K^m`` [mm / N^m]
+    exponent : float: ``m``
+    radius_wg, radius_ring : ndarray [mm]: relative radii ``R'``
+    kinematic_te : ndarray [rad]: per-tooth kinematic TE ``e`` (``gap / arm``; 0 at an exact dwell)
+    """
+
+    wg_angle: np.ndarray
+    teeth: np.ndarray
+    arm: np.ndarray
+    arm_wg: np.ndarray
+    rho: np.ndarray
+    gap: np.ndarray
+    compliance: np.ndarray
+    exponent: float
+    radius_wg: np.ndarray
+    radius_ring: np.ndarray
+    kinematic_te: np.ndarray
+
+
+def contact_compliance(load: LoadSpec, rho):
+    """``(C, m)`` of the tooth law ``s = C P_K^m`` for both contacts in series through the rod.
+
+    Per contact ``c = c_X P^m``: ``linear`` ``c_X = 1/k``, ``m = 1``; ``hertz`` Palmgren's
+    ``c_X = 3.84e-5 / b^0.8 (E*_steel/E*_X)^0.9``, ``m = 0.9``. With ``P_H = rho P_K``:
+    ``s = c_K + rho c_H = P_K^m (c_K + c_H rho^(1+m))``.
+    """
+    if load.contact_law == "linear":
+        c_k = c_h = 1.0 / load.contact_stiffness
+        m = 1.0
+    else:
+        c_k = _palmgren_factor(load.face_width, load.e_star("ring"))
+        c_h = _palmgren_factor(load.face_width, load.e_star("wg"))
+        m = PALMGREN_FORCE_EXP
+    return c_k + c_h * np.abs(rho) ** (1.0 + m), m
+
+
+def tooth_set(design, load: LoadSpec, wg_angle, errors=None, model: str = "exact") -> ToothSet:
+    """Mesh geometry, gaps and contact compliances of all teeth at the WG angles ``wg_angle`` [rad].
+
+    ``errors`` (an :class:`~swingdrive.te.errors.ErrorSet`, default none) enter through each
+    tooth's kinematic TE from ``model`` (``"exact"``, ``"linear"`` or ``"paper"``); where that
+    model masks a tooth the gap comes from :func:`linear_gap`.
+    """
+    from swingdrive.te.api import MODELS, per_tooth_te
+
+    if model not in MODELS:
+        raise ConfigError(f"model={model!r}: choose one of {', '.join(MODELS)}")
+    phi = np.atleast_1d(np.asarray(wg_angle, dtype=float))
+    if phi.ndim != 1 or not np.all(np.isfinite(phi)):
+        raise ConfigError("wg_angle: must be a 1-D array of finite angles [rad]")
+    teeth = np.arange(design.movable_teeth)
+    state = mesh_state(design, phi, teeth)
+    arm = design.direction * state.OT
+    arm = np.where(np.abs(arm) < ARM_FLOOR, 0.0, arm)  # exactly at a dwell: round-off, no torque
+    if errors is None:
+        gap = np.zeros(arm.shape)
+    else:
+        pt, pv, _ = per_tooth_te(design, errors, phi, teeth, model)
+        gap = np.where(pv, arm * pt, linear_gap(design, errors, state))
+    rho = state.O2V / state.O2U
+    comp, m = contact_compliance(load, rho)
+    u = state.phase
+    with np.errstate(divide="ignore", invalid="ignore"):
+        e = np.where(np.abs(arm) > ARM_FLOOR, gap / arm, 0.0)
+    return ToothSet(phi, teeth, arm, state.OR, rho, gap, comp, m,
+                    relative_radius(design, u, "wg"), relative_radius(design, u, "ring"), e)
+
+
+# --- equilibrium --------------------------------------------------------------------------------
+
+
+def _forces(ts: ToothSet, dtheta):
+    """Ring contact force [N] and its derivative in the approach [N/mm] for ``dtheta[..., None]``."""
+    s = ts.gap[:, None, :] - ts.arm[:, None, :] * dtheta[..., None]
+    sp = np.maximum(s, 0.0)
+    n = 1.0 / ts.exponent
+    p = (sp / ts.compliance[:, None, :]) ** n
+    with np.errstate(divide="ignore", invalid="ignore"):
+        dp = np.where(sp > 0.0, n * p / np.where(sp > 0.0, sp, 1.0), 0.0)
+    return p, dp
+
+
+def _torque(ts: ToothSet, dtheta):
+    """Ring torque [N·mm] the teeth exert at ring deviation ``dtheta`` (n_phi, n_T), and ``-d/d dtheta``."""
+    p, dp = _forces(ts, dtheta)
+    arm = ts.arm[:, None, :]
+    return (arm * p).sum(-1), (arm**2 * dp).sum(-1)
+
+
+def _solve(ts: ToothSet, target):
+    """``dtheta`` [rad] (n_phi, n_T) with ``_torque = target`` [N·mm] (n_phi, n_T) and a converged flag."""
+    e = ts.kinematic_te
+    big = np.abs(ts.arm) > 0.05 * np.abs(ts.arm).max()
+    e_use = np.where(big, e, np.nan)
+    centre = np.nanmean(e_use, axis=1) if np.any(big) else np.zeros(len(e))
+    centre = np.where(np.isfinite(centre), centre, 0.0)[:, None] * np.ones_like(target)
+    # a width from the linear stiffness of a unit approach: the angle at which one well-placed tooth
+    # alone would carry the target, bounded below so that zero torque still has a bracket
+    arm_max = np.abs(ts.arm).max(axis=1)[:, None]
+    spread = np.nanmax(np.abs(e_use - centre[:, :1]), axis=1)[:, None] if np.any(big) else np.zeros_like(arm_max)
+    spread = np.where(np.isfinite(spread), spread, 0.0)
+    c_min = ts.compliance.min(axis=1)[:, None]
+    width = spread + (c_min * (np.abs(target) / arm_max + 1e-6) ** ts.exponent) / arm_max + 1e-12
+    lo = centre - width
+    hi = centre + width
+    for _ in range(200):  # expand until F(lo) >= target >= F(hi) (F decreasing)
+        f_lo, _ = _torque(ts, lo)
+        f_hi, _ = _torque(ts, hi)
+        bad_lo, bad_hi = f_lo < target, f_hi > target
+        if not (bad_lo.any() or bad_hi.any()):
+            break
+        lo = np.where(bad_lo, lo - 2.0 * (hi - lo), lo)
+        hi = np.where(bad_hi, hi + 2.0 * (hi - lo), hi)
+    x = 0.5 * (lo + hi)
+    scale = np.maximum(np.abs(target), 1e-9 * arm_max)
+    done = np.zeros(target.shape, dtype=bool)
+    for _ in range(MAX_ITER):
+        f, k = _torque(ts, x)
+        r = f - target
+        done = np.abs(r) <= TOL_REL * scale + 1e-14
+        # bracket update: F decreasing, so r > 0 means the root lies above x
+        lo = np.where(r > 0, x, lo)
+        hi = np.where(r < 0, x, hi)
+        if done.all():
+            break
+        with np.errstate(divide="ignore", invalid="ignore"):
+            newton = x + r / k
+        ok = (k > 0) & (newton > lo) & (newton < hi)
+        mid = 0.5 * (lo + hi)
+        x = np.where(done, x, np.where(ok, newton, mid))
+        # an exhausted bracket (zero-torque interval, round-off) is solved
+        done = done | (hi - lo <= 4e-16 * np.maximum(np.abs(x), 1e-6))
+        if done.all():
+            break
+    return x, done
+
+
+@dataclass
+class LoadSolution:
+    """Equilibrium of the loaded drive over WG angles and torques.
+
+    Arrays are ``(n_phi, n_T)`` per point or ``(n_phi, n_T, n_teeth)`` per tooth.
+
+    Attributes
+    ----------
+    wg_angle : ndarray (n_phi,) [rad]
+    torque : ndarray (n_T,) [N·m]: transmitted torque, > 0 drives the ring forward
+    dtheta : ndarray [rad]: ring deviation, signed as TE (negative = ring behind); includes the
+        structure's wind-up when ``structure_stiffness`` is given
+    mesh_dtheta : ndarray [rad]: the mesh's share of ``dtheta``
+    force_ring, force_wg : ndarray [N]: normal contact forces per tooth (0 = unloaded)
+    pressure_ring, pressure_wg : ndarray [MPa]: Hertz maximum pressures ``p0``
+    half_width_ring, half_width_wg : ndarray [mm]: Hertz half-widths ``a``
+    radius_ring, radius_wg : ndarray (n_phi, n_teeth) [mm]: relative radii ``R'``
+    input_torque : ndarray [N·m]: torque on the WG
+    stiffness : ndarray [N·m/rad]: tangent torsional stiffness ``-dT/d(dtheta)``
+    loaded : ndarray of bool: per tooth, approach > 0
+    converged : ndarray of bool
+    teeth : ndarray (n_teeth,)
+    kinematic_te : ndarray (n_phi, n_teeth) [rad]: per-tooth kinematic TE used
+    """
+
+    wg_angle: np.ndarray
+    torque: np.ndarray
+    dtheta: np.ndarray
+    mesh_dtheta: np.ndarray
+    force_ring: np.ndarray
+    force_wg: np.ndarray
+    pressure_ring: np.ndarray
+    pressure_wg: np.ndarray
+    half_width_ring: np.ndarray
+    half_width_wg: np.ndarray
+    radius_ring: np.ndarray
+    radius_wg: np.ndarray
+    input_torque: np.ndarray
+    stiffness: np.ndarray
+    loaded: np.ndarray
+    converged: np.ndarray
+    teeth: np.ndarray
+    kinematic_te: np.ndarray
+    arm: np.ndarray
+
+    @property
+    def dtheta_arcsec(self):
+        return self.dtheta / RAD_PER_ARCSEC
+
+    @property
+    def stiffness_Nm_per_arcmin(self):
+        return self.stiffness * RAD_PER_ARCMIN
+
+    @property
+    def teeth_loaded(self):
+        """Number of teeth carrying load (n_phi, n_T)."""
+        return self.loaded.sum(-1)
+
+
+def _check_torque(torque):
+    t = np.atleast_1d(np.asarray(torque, dtype=float))
+    if t.ndim != 1 or not np.all(np.isfinite(t)):
+        raise ConfigError(f"torque={np.asarray(torque).ravel()[:4]!r}: must be finite numbers [N·m]")
+    return t
+
+
+def solve_tooth_set(ts: ToothSet, load: LoadSpec, torque) -> LoadSolution:
+    """Equilibrium for a prepared :class:`ToothSet` at torques ``torque`` [N·m] (1-D)."""
+    t = _check_torque(torque)
+    target = np.broadcast_to(1000.0 * t[None, :], (len(ts.wg_angle), len(t))).copy()
+    x, conv = _solve(ts, target)
+    p, dp = _forces(ts, x)
+    arm = ts.arm[:, None, :]
+    k_mesh = (arm**2 * dp).sum(-1) / 1000.0  # [N·m/rad]
+    pw = ts.rho[:, None, :] * p
+    e_ring = load.e_star("ring")
+    e_wg = load.e_star("wg")
+    p0_k, a_k = hertz_line_contact(p, ts.radius_ring[:, None, :], load.face_width, e_ring)
+    p0_h, a_h = hertz_line_contact(pw, ts.radius_wg[:, None, :], load.face_width, e_wg)
+    t_in = (pw * ts.arm_wg[:, None, :]).sum(-1) / 1000.0
+    if load.structure_stiffness is not None:
+        ks = load.structure_stiffness / RAD_PER_ARCMIN  # [N·m/rad]
+        dtheta = x - t[None, :] / ks
+        with np.errstate(divide="ignore"):
+            stiff = np.where(k_mesh > 0, 1.0 / (1.0 / np.where(k_mesh > 0, k_mesh, 1.0) + 1.0 / ks), 0.0)
+    else:
+        dtheta, stiff = x, k_mesh
+    return LoadSolution(ts.wg_angle, t, dtheta, x, p, pw, p0_k, p0_h, a_k, a_h, ts.radius_ring, ts.radius_wg,
+                        t_in, stiff, (ts.gap[:, None, :] - arm * x[..., None]) > 0.0, conv, ts.teeth,
+                        ts.kinematic_te, ts.arm)
+
+
+def solve_load(design, load: LoadSpec, wg_angle, torque, errors=None, model: str = "exact") -> LoadSolution:
+    """Quasi-static equilibrium of the drive under a transmitted torque (MODEL.md sect. 9).
+
+    Parameters
+    ----------
+    design : Design
+    load : LoadSpec
+        Contact law, materials, face width, structure stiffness.
+    wg_angle : array_like
+        WG angles ``phi`` [rad] (1-D).
+    torque : float or array_like
+        Transmitted torques ``T`` [N·m] (1-D); ``T > 0`` drives the ring forward.
+    errors : ErrorSet, optional
+        Component errors (default none).
+    model : {"exact", "linear", "paper"}
+        Model of each tooth's kinematic TE.
+
+    Returns
+    -------
+    LoadSolution
+        Arrays ``(n_phi, n_T[, n_teeth])``.
+    """
+    return solve_tooth_set(tooth_set(design, load, wg_angle, errors, model), load, torque)
+
+
+def zero_torque_interval(ts: ToothSet):
+    """Ends ``(lo, hi)`` [rad] of the ring deviations at which no tooth gives the ring torque, (n_phi,).
+
+    A forward tooth (``OT_s > 0``) is unloaded for ``dtheta >= e_j``, a reverse tooth
+    (``OT_s < 0``) for ``dtheta <= e_j``. The interval ``[max_fwd e, min_rev e]`` is the free play;
+    where it is empty (``lo > hi``) the drive is preloaded and the backlash is 0.
+    """
+    fwd = ts.arm > ARM_FLOOR
+    rev = ts.arm < -ARM_FLOOR
+    lo = np.where(fwd, ts.kinematic_te, -np.inf).max(axis=1)
+    hi = np.where(rev, ts.kinematic_te, np.inf).min(axis=1)
+    return lo, hi
