@@ -43,11 +43,11 @@ def truth(peak=T_R, tf=TF, curve=CURVE, thresholds=TH):
     out = {
         "lost_motion": mid(0.03 * T_R) - mid(-0.03 * T_R),
         "hysteresis_loss": down(0.0) - up(0.0),
-        "rigidity": 2 * (top - 0.5 * T_R) / ((mid(top) - mid(0.5 * T_R)) + (mid(-0.5 * T_R) - mid(-top))),
+        "rigidity": 0.5 * ((top - 0.5 * T_R) / (mid(top) - mid(0.5 * T_R)) + (top - 0.5 * T_R) / (mid(-0.5 * T_R) - mid(-top))),
     }
     if thresholds:
         b = [0.0, thresholds[0], thresholds[1], top]
-        out["k"] = [2 * (hi - lo) / ((mid(hi) - mid(lo)) + (mid(-lo) - mid(-hi))) for lo, hi in zip(b[:-1], b[1:])]
+        out["k"] = [0.5 * ((hi - lo) / (mid(hi) - mid(lo)) + (hi - lo) / (mid(-lo) - mid(-hi))) for lo, hi in zip(b[:-1], b[1:])]
     return out
 
 

@@ -16,8 +16,9 @@ angle-against-torque is a loop: the *loading* branch (torque rising from ``-T_R`
 * **K1, K2, K3** (thresholds ``T1 < T2 < T_R``) = the secants of the mid-line over ``0..T1``,
   ``T1..T2``, ``T2..T_R`` [N m/arcmin], ``m(0)`` being the centre of the loop at zero torque.
 
-Each secant is read on both halves of the loop and the angles of the two halves added
-(``K = (dT+ + dT-) / (dtheta+ + dtheta-)``); the halves are reported too (a drive may be stiffer one way).
+Each secant is read on both halves of the loop and the two slopes averaged (``K = (K+ + K-) / 2``, as
+:func:`swingdrive.load.datasheet` states the predicted rigidity); the halves are reported too (a drive may
+be stiffer one way).
 
 How the branches are found, robustly:
 
@@ -306,8 +307,8 @@ def analyze_hysteresis_data(data: dict, rated_torque_Nm: float, thresholds_Nm=No
         hl = float(rd[1, k0] - rd[0, k0])
         lo_t = RIGIDITY_FROM * T_R
         dp, dn = mm(top_pos) - mm(lo_t), mm(-lo_t) - mm(-top_neg)
-        rig = ((top_pos - lo_t) + (top_neg - lo_t)) / (dp + dn) if dp + dn > 0 else math.inf
         halves = ((top_pos - lo_t) / dp if dp > 0 else math.inf, (top_neg - lo_t) / dn if dn > 0 else math.inf)
+        rig = 0.5 * (halves[0] + halves[1])
         return lm, hl, rig, halves, mm
 
     lm, hl, rig, halves, _ = figures(mean)
@@ -318,9 +319,8 @@ def analyze_hysteresis_data(data: dict, rated_torque_Nm: float, thresholds_Nm=No
         for lo_b, hi_b in zip(bounds[:-1], bounds[1:]):
             hi_p = min(hi_b, top_pos)
             hi_n = min(hi_b, top_neg)
-            d_ang = (m(hi_p) - m(lo_b)) + (m(-lo_b) - m(-hi_n))
-            d_t = (hi_p - lo_b) + (hi_n - lo_b)
-            k_vals.append(d_t / d_ang if d_ang > 0 else math.inf)
+            d_p, d_n = m(hi_p) - m(lo_b), m(-lo_b) - m(-hi_n)
+            k_vals.append(0.5 * ((hi_p - lo_b) / d_p + (hi_n - lo_b) / d_n) if d_p > 0 and d_n > 0 else math.inf)
         k_vals = tuple(k_vals)
     per_cycle = []
     for c in range(len(cycles)):
