@@ -201,13 +201,14 @@ def predicted_bidirectional(design, load, errors=None, model: str = "exact", tor
             "lost_motion_in_motion_arcsec": float(np.mean(d_b - d_f))}
 
 
-def predicted_k(design, load, errors, model, rated_torque, thresholds) -> tuple:
-    """K1, K2, K3 [N m/arcmin] of the model: secants of the curve (mean over the datasheet positions)
-    over ``0..T1``, ``T1..T2``, ``T2..T_R``, from the centre of the zero-torque interval, both halves averaged."""
+def predicted_k(design, load, errors, model, rated_torque, thresholds, wg_angle=None) -> tuple:
+    """K1, K2, K3 [N m/arcmin] of the model: secants of the curve (mean over the WG positions ``wg_angle``
+    [rad], default the datasheet's) over ``0..T1``, ``T1..T2``, ``T2..T_R``, from the centre of the
+    zero-torque interval, both halves averaged."""
     from swingdrive.load import datasheet_positions, solve_load
     from swingdrive.load.solver import tooth_set, zero_torque_interval
 
-    phi = datasheet_positions(design)
+    phi = datasheet_positions(design) if wg_angle is None else np.atleast_1d(np.asarray(wg_angle, float))
     t1, t2 = thresholds
     levels = np.array([t1, t2, rated_torque])
     sol = solve_load(design, load, phi, np.concatenate([levels, -levels]), errors, model)
@@ -282,8 +283,12 @@ def datasheet_table(design=None, load=None, errors=None, *, model: str = "exact"
         ds = datasheet(design, load, errors, model, te_wg_angle=np.zeros(1))
         t_r = ds.rated_torque_Nm
         rows["rated_torque_Nm"].predicted = t_r
-        rows["rated_torque_Nm"].note = "[load] rated_torque" if ds.rated_torque_source == "rated_torque" else \
-            "= torque capacity (no [load] rated_torque)"
+        if rated_torque_Nm is not None:
+            rows["rated_torque_Nm"].note = "as given (the T_R of the hysteresis test)"
+        elif ds.rated_torque_source == "rated_torque":
+            rows["rated_torque_Nm"].note = "[load] rated_torque"
+        else:
+            rows["rated_torque_Nm"].note = "= torque capacity (no [load] rated_torque)"
         rows["torque_capacity_Nm"].predicted = ds.torque_capacity_Nm
         rows["torque_capacity_Nm"].note = f"max Hertz pressure {ds.allowable_pressure_MPa:g} MPa"
         rows["lost_motion_arcmin"].predicted = ds.lost_motion_arcmin
@@ -313,8 +318,8 @@ def datasheet_table(design=None, load=None, errors=None, *, model: str = "exact"
         rows["rigidity_Nm_per_arcmin"].measured = h.rigidity_Nm_per_arcmin
         rows["hysteresis_repeatability_arcmin"].measured = h.repeatability_arcmin
         rows["rated_torque_Nm"].measured = h.rated_torque_Nm
-        rows["rated_torque_Nm"].note = (rows["rated_torque_Nm"].note + "; " if rows["rated_torque_Nm"].note else "") + \
-            "measured column: the T_R the test was run to"
+        if not rows["rated_torque_Nm"].note:
+            rows["rated_torque_Nm"].note = "measured column: the T_R the test was run to"
         if h.k_Nm_per_arcmin:
             for key, k in zip(("k1_Nm_per_arcmin", "k2_Nm_per_arcmin", "k3_Nm_per_arcmin"), h.k_Nm_per_arcmin):
                 rows[key].measured = k
