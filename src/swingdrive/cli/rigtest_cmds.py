@@ -103,6 +103,51 @@ def cmd_bidirectional(args) -> int:
     return 0
 
 
+def cmd_simulate_test(args) -> int:
+    from swingdrive.cli.common import load_config_warned, out_path
+    from swingdrive.rig.loops import BidirectionalTest, LoopTest
+    from swingdrive.rig.synth import write_recording
+    from swingdrive.te import errors_from_table
+
+    path = out_path(args.out, "--out", (".csv", ".csv.gz", ".parquet", ".pq"))
+    cfg = load_config_warned(args.config)
+    errors = errors_from_table(cfg.errors, cfg.design, cfg.path.parent if cfg.path else None)
+    if args.test == "hysteresis":
+        from swingdrive.rig.loops import write_loop
+        from swingdrive.rig.virtual_tests import simulate_hysteresis_model
+
+        t_r = args.rated_torque
+        if t_r is None and cfg.load.rated_torque is None:
+            from swingdrive.load import torque_capacity
+
+            t_r = torque_capacity(cfg.design, cfg.load, errors, args.model)
+        t_r = t_r or cfg.load.rated_torque
+        test = LoopTest(peak_torque_Nm=t_r, cycles=args.cycles, friction_Nm=args.friction_nm, torque_noise_Nm=args.torque_noise_nm,
+                        angle_noise_arcsec=args.angle_noise_arcsec, counts_per_rev=args.counts_per_rev, seed=args.seed)
+        rec, truth = simulate_hysteresis_model(cfg.design, cfg.load, errors, model=args.model, wg_angle_deg=args.wg_angle_deg,
+                                               rated_torque_Nm=t_r, test=test, encoder_accuracy_arcsec=args.encoder_accuracy_arcsec)
+        write_loop(path, rec)
+        rows = len(rec["time_s"])
+    else:
+        import pyarrow as pa
+
+        from swingdrive.rig.virtual_tests import simulate_bidirectional_model
+
+        test = BidirectionalTest(runs=args.cycles, input_noise_arcsec=args.angle_noise_arcsec / 5.0,
+                                 output_noise_arcsec=args.angle_noise_arcsec, output_counts_per_rev=args.counts_per_rev, seed=args.seed)
+        rec, truth = simulate_bidirectional_model(cfg.design, cfg.load, errors, model=args.model, test=test,
+                                                  output_accuracy_arcsec=args.encoder_accuracy_arcsec,
+                                                  input_accuracy_arcsec=args.encoder_accuracy_arcsec / 5.0)
+        write_recording(path, [pa.table(rec)])
+        rows = len(rec["time_s"])
+    if args.json:
+        print_json({"out": str(path), "test": args.test, "rows": rows, "seed": args.seed, "model_figures": truth})
+        return 0
+    print(f"rig simulate-test: wrote {path} ({args.test} test, {rows} rows, seed {args.seed})")
+    print_table([[k, _fmt(v) if isinstance(v, float) else str(v)] for k, v in truth.items()], ["model figure", "value"])
+    return 0
+
+
 def register_rig_tests(sub, add_read_options) -> None:
     """Add ``hysteresis`` and ``bidirectional`` to the ``rig`` subcommands."""
     from swingdrive.cli.common import bounded_number
@@ -129,3 +174,29 @@ def register_rig_tests(sub, add_read_options) -> None:
     b.add_argument("--json", action="store_true", help="print the result as JSON")
     add_read_options(b)
     b.set_defaults(func=cmd_bidirectional)
+
+    v = sub.add_parser("simulate-test", help="a virtual hysteresis or bidirectional test of the loaded-drive model",
+                       description="Virtual datasheet tests from the loaded-drive model (MODEL.md sect. 9) and the config's errors.")
+    v.add_argument("test", choices=("hysteresis", "bidirectional"), help="which test")
+    v.add_argument("config", nargs="?", default=None, help="TOML config (default: the paper's drive, no errors)")
+    v.add_argument("--out", required=True, metavar="FILE", help="recording to write (.csv, .csv.gz, .parquet)")
+    v.add_argument("--model", choices=("exact", "linear", "paper"), default="exact", help="TE model of each tooth (exact)")
+    v.add_argument("--rated-torque", type=bounded_number("--rated-torque", unit="N m", minimum=0, min_inclusive=False), default=None,
+                   help="hysteresis: T_R [N m] (default [load] rated_torque, else the torque capacity)")
+    v.add_argument("--wg-angle-deg", type=bounded_number("--wg-angle-deg", unit="deg", minimum=-1e6, maximum=1e6), default=0.0,
+                   help="hysteresis: WG position at which the input is locked [deg] (0)")
+    v.add_argument("--cycles", type=bounded_number("--cycles", integer=True, minimum=1, maximum=1000), default=3,
+                   help="loops (hysteresis) or forward/backward pairs (bidirectional) (3)")
+    v.add_argument("--friction-nm", type=bounded_number("--friction-nm", unit="N m", minimum=0), default=0.0,
+                   help="hysteresis: Coulomb friction torque [N m] (0: the model is frictionless)")
+    v.add_argument("--torque-noise-nm", type=bounded_number("--torque-noise-nm", unit="N m", minimum=0), default=0.0,
+                   help="hysteresis: torque sensor noise RMS [N m] (0)")
+    v.add_argument("--angle-noise-arcsec", type=bounded_number("--angle-noise-arcsec", unit="arcsec", minimum=0), default=0.0,
+                   help="output angle noise RMS [arcsec] (0; the input gets a fifth of it)")
+    v.add_argument("--encoder-accuracy-arcsec", type=bounded_number("--encoder-accuracy-arcsec", unit="arcsec", minimum=0), default=0.0,
+                   help="output encoder systematic error [arcsec] (0; the input gets a fifth of it)")
+    v.add_argument("--counts-per-rev", type=bounded_number("--counts-per-rev", integer=True, minimum=360), default=None,
+                   help="output encoder resolution [counts/rev] (default: not quantised)")
+    v.add_argument("--seed", type=bounded_number("--seed", integer=True, minimum=0), default=0, help="seed (0)")
+    v.add_argument("--json", action="store_true")
+    v.set_defaults(func=cmd_simulate_test)
