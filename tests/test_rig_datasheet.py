@@ -21,7 +21,10 @@ from swingdrive.rig.datasheet import parse_spec, predicted_bidirectional, predic
 from swingdrive.rig.hysteresis import analyze_hysteresis
 from swingdrive.rig.loops import BidirectionalTest, LoopTest, write_loop
 from swingdrive.rig.synth import write_recording
-from swingdrive.rig.virtual_tests import simulate_bidirectional_model, simulate_hysteresis_model
+from swingdrive.rig.virtual_tests import (
+    simulate_bidirectional_model,
+    simulate_hysteresis_model,
+)
 
 CFG = load_config(None)
 T_R = 150.0  # [N m]
@@ -117,8 +120,7 @@ def test_cli_html_pdf_json(recordings, capsys):
     assert "lost motion" in printed and "wrote" in printed
 
 
-def test_cli_bad_input_one_line_exit_2(recordings, tmp_path, capsys):
-    d, hyst, _ = recordings
+def test_cli_bad_input_one_line_exit_2(tmp_path, capsys):
     out = tmp_path / "x.html"
     notorque = write_loop(tmp_path / "nt.csv", {"time_s": [0.0, 1.0, 2.0], "output_deg": [0.0, 0.1, 0.2]})
     bad_spec = tmp_path / "bad.toml"

@@ -12,7 +12,10 @@ from swingdrive.config import load_config
 from swingdrive.rig.bidirectional import analyze_bidirectional
 from swingdrive.rig.hysteresis import analyze_hysteresis
 from swingdrive.rig.loops import BidirectionalTest, LoopTest
-from swingdrive.rig.virtual_tests import simulate_bidirectional_model, simulate_hysteresis_model
+from swingdrive.rig.virtual_tests import (
+    simulate_bidirectional_model,
+    simulate_hysteresis_model,
+)
 from swingdrive.te import errors_from_table
 
 CFG = load_config(None)
