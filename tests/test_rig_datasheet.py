@@ -135,3 +135,16 @@ def test_cli_bad_input_one_line_exit_2(tmp_path, capsys):
         err = capsys.readouterr().err
         assert code == 2 and err.count("\n") == 1 and word in err and "Traceback" not in err, err
         assert sha(notorque) == b
+
+
+def test_one_way_recording_gives_the_transmission_accuracy(tmp_path, capsys):
+    # a steady one-way rig recording (rig simulate): the synchronous average's peak-to-peak, no lost motion in motion
+    rec = tmp_path / "oneway.parquet"
+    assert main(["rig", "simulate", "--orders", "12:20:0", "--out", str(rec), "--duration-s", "1", "--sample-rate-hz", "10000",
+                 "--seed", "2"]) == 0
+    capsys.readouterr()
+    assert main(["datasheet", "--recording", str(rec), "--measured-only", "--out", str(tmp_path / "s.html"), "--json"]) == 0
+    rows = {r["key"]: r for r in json.loads(capsys.readouterr().out)["rows"]}
+    # 20" at order 12 (p-p 40") plus the +-10" output and +-2"/6 input encoders of the virtual rig
+    assert 40.0 - 1.0 < rows["transmission_accuracy_arcsec"]["measured"] < 40.0 + 2 * (10.0 + 2.0 / 6)
+    assert "lost_motion_in_motion_arcsec" not in rows

@@ -209,3 +209,30 @@ def test_bad_recordings_one_line_exit_2_file_untouched(loop_file, tmp_path, caps
     # thresholds out of order name the option
     path, _ = loop_file
     assert "--thresholds" in bad_cli(capsys, path, "--thresholds", "60,20")
+
+
+def test_encoder_counts_with_a_counter_overflow(tmp_path):
+    # an incremental encoder of 2**20 counts/rev on a 16-bit counter that overflows while the shaft twists
+    # through its zero: the counts are unwrapped modulo 2**16 and converted to degrees
+    from swingdrive.rig.io import Encoder
+
+    cpr = 2**20
+    rec = simulate_loop(CURVE, LoopTest(peak_torque_Nm=T_R, friction_Nm=TF, sample_rate_hz=SAMPLE_RATE, counts_per_rev=cpr))
+    counts = np.round(rec["output_deg"] * cpr / 360.0)
+    cols = {"time_s": rec["time_s"], "output_counts": np.mod(counts, 2**16).astype(np.int64), "torque_Nm": rec["torque_Nm"]}
+    path = write_loop(tmp_path / "counts.parquet", cols)
+    r = analyze_hysteresis(path, T_R, TH, ReadOptions(output_encoder=Encoder(lines=cpr, counter_bits=16)))
+    # quantised to 360 deg / 2**20 = 1.24" = 0.021': the figures within a count of the closed forms
+    assert r.lost_motion_arcmin == pytest.approx(truth()["lost_motion"], abs=0.021)
+    assert r.rigidity_Nm_per_arcmin == pytest.approx(truth()["rigidity"], rel=0.01)
+
+
+def test_cli_simulate_test_round_trip(tmp_path, capsys):
+    out = tmp_path / "v.parquet"
+    assert main(["rig", "simulate-test", "hysteresis", "--out", str(out), "--rated-torque", "150", "--json"]) == 0
+    model = json.loads(capsys.readouterr().out)["model_figures"]
+    assert main(["rig", "hysteresis", str(out), "--rated-torque", "150", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    # noise-free and frictionless: as tests/test_rig_virtual_tests.py
+    assert d["lost_motion_arcmin"] == pytest.approx(model["lost_motion_arcmin"], rel=1e-3)
+    assert d["rigidity_Nm_per_arcmin"] == pytest.approx(model["rigidity_Nm_per_arcmin"], rel=1e-4)
