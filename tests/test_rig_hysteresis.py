@@ -236,3 +236,20 @@ def test_cli_simulate_test_round_trip(tmp_path, capsys):
     # noise-free and frictionless: as tests/test_rig_virtual_tests.py
     assert d["lost_motion_arcmin"] == pytest.approx(model["lost_motion_arcmin"], rel=1e-3)
     assert d["rigidity_Nm_per_arcmin"] == pytest.approx(model["rigidity_Nm_per_arcmin"], rel=1e-4)
+
+
+def test_torque_spikes_are_removed_and_counted():
+    test = LoopTest(peak_torque_Nm=T_R, friction_Nm=TF, torque_noise_Nm=0.3, angle_noise_arcsec=1.0, seed=5)
+    rec = recorded(simulate_loop(CURVE, test))
+    clean = analyze_hysteresis(rec, T_R, TH)
+    rng = np.random.default_rng(0)
+    at = rng.choice(rec["torque_Nm"].size, 25, replace=False)
+    spiky = {**rec, "torque_Nm": rec["torque_Nm"].copy()}
+    spiky["torque_Nm"][at] += rng.choice([-1.0, 1.0], at.size) * 1.5 * T_R  # glitches of 150 % T_R
+    r = analyze_hysteresis(spiky, T_R, TH)
+    assert any("removed 25 torque spike" in n for n in r.notes)
+    # 25 of 73 501 samples gone: the windows lose at most a sample each, the figures move by far less than
+    # the noise (one reading's sigma is ~0.03')
+    assert r.lost_motion_arcmin == pytest.approx(clean.lost_motion_arcmin, abs=0.01)
+    assert r.rigidity_Nm_per_arcmin == pytest.approx(clean.rigidity_Nm_per_arcmin, rel=2e-3)
+    assert r.cycles_used == clean.cycles_used == 3

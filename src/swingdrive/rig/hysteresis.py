@@ -22,9 +22,11 @@ be stiffer one way).
 
 How the branches are found, robustly:
 
-* **Turning points**: a Schmitt trigger on the torque at ``+-25 % T_R`` splits the recording into
-  positive and negative excursions; torque-sensor noise far below 25 % of the rated torque cannot flip
-  it. The turning point of an excursion is the extreme of the torque smoothed over about 1 % of a ramp;
+* **Spikes**: a torque sample more than 5 % ``T_R`` (and 8 robust sigmas) off the smoothed torque is a
+  glitch of the sensor or the acquisition; it is removed and counted.
+* **Turning points**: a Schmitt trigger on the smoothed torque at ``+-25 % T_R`` splits the recording
+  into positive and negative excursions; torque-sensor noise far below 25 % of the rated torque cannot
+  flip it. The turning point of an excursion is the extreme of the torque smoothed over about 1 % of a ramp;
   a dwell at a turning point is a plateau, and wherever in it the extreme falls, the angle there is the
   same. The first loading from rest (the virgin curve) and a last partial ramp are not branches.
 * **Reading a branch at a torque level ``tau``**: two windows of ``0.5 % T_R`` of smoothed torque next
@@ -62,6 +64,7 @@ WINDOW_FRACTION = 0.005  # reading windows of 0.5 % T_R: inside a straight piece
 # torque up to ~2 % T_R (the +-3 % reading then stays clear of the jump through the backlash)
 SMOOTH_FRACTION = 0.005  # the torque is smoothed over 1/200 of an excursion (~1 % T_R of ramp) to find
 # turning points and to select reading windows
+SPIKE_FRACTION = 0.05  # a torque sample 5 % T_R (and 8 robust sigmas) off its smoothed value is a glitch
 MIN_WINDOW_SAMPLES = 3  # fewer samples in a reading window: sample faster or ramp slower
 PLOT_POINTS = 20000  # samples kept for the figure
 
@@ -160,8 +163,29 @@ def _schmitt(torque: np.ndarray, level: float) -> np.ndarray:
     return state
 
 
+def _excursions(state):
+    change = np.flatnonzero(np.diff(state) != 0) + 1
+    starts = np.concatenate(([0], change))
+    ends = np.concatenate((change, [state.size]))
+    return [(int(a), int(b), int(state[a])) for a, b in zip(starts, ends) if state[a] != 0]
+
+
+def smoothing_width(torque: np.ndarray, rated_torque: float) -> int:
+    """Samples (odd) over which the torque is smoothed: 1/200 of the median excursion beyond +-25 % T_R."""
+    exc = _excursions(_schmitt(torque, SCHMITT_FRACTION * rated_torque))
+    if not exc:
+        return 1
+    lengths = np.sort([b - a for a, b, _ in exc])
+    # the length of the excursion a sample lies in, at the median sample: a spike's one-sample
+    # excursions carry no weight
+    typical = lengths[np.searchsorted(np.cumsum(lengths), 0.5 * lengths.sum())]
+    return 2 * int(0.5 * SMOOTH_FRACTION * typical) + 1  # odd: centred, no lag
+
+
 def find_turning_points(torque: np.ndarray, rated_torque: float):
     """Indices of the turning points and the smoothed torque.
+
+    The Schmitt trigger runs on the smoothed torque, so that a lone spike of the sensor cannot flip it.
 
     Returns
     -------
@@ -171,15 +195,8 @@ def find_turning_points(torque: np.ndarray, rated_torque: float):
         The smoothed torque [N m].
     """
     level = SCHMITT_FRACTION * rated_torque
-    state = _schmitt(torque, level)
-    change = np.flatnonzero(np.diff(state) != 0) + 1
-    starts = np.concatenate(([0], change))
-    ends = np.concatenate((change, [state.size]))
-    excursions = [(a, b, state[a]) for a, b in zip(starts, ends) if state[a] != 0]
-    if not excursions:
-        return np.empty(0, int), torque
-    k = 2 * int(0.5 * SMOOTH_FRACTION * np.median([b - a for a, b, _ in excursions])) + 1  # odd: centred, no lag
-    smooth = _moving_average(torque, k)
+    smooth = _moving_average(torque, smoothing_width(torque, rated_torque))
+    excursions = _excursions(_schmitt(smooth, level))
     turns = []
     for j, (a, b, s) in enumerate(excursions):
         seg = smooth[a:b] * s
@@ -194,6 +211,25 @@ def find_turning_points(torque: np.ndarray, rated_torque: float):
             continue
         turns.append(i)
     return np.asarray(turns, int), smooth
+
+
+def torque_spikes(torque: np.ndarray, rated_torque: float) -> np.ndarray:
+    """Samples whose torque departs from its smoothed value by more than 8 robust sigmas and 5 % T_R.
+
+    A centred moving average follows a ramp exactly and rounds a turning point by at most ~0.3 % T_R,
+    so a departure beyond 5 % T_R is a glitch of the sensor or the acquisition, not the test.
+    """
+    k = smoothing_width(torque, rated_torque)
+    smooth = _moving_average(torque, k)
+    resid = torque - smooth
+    mad = float(np.median(np.abs(resid - np.median(resid))))
+    limit = max(8.0 * 1.4826 * mad, SPIKE_FRACTION * rated_torque)
+    first = np.abs(resid) > limit
+    if not first.any():
+        return first
+    # a spike also pulls its neighbours' average: smooth again with the spikes replaced, keep what is still off
+    cleaned = np.where(first, smooth, torque)
+    return np.abs(torque - _moving_average(cleaned, k)) > limit
 
 
 def _read_branch(smooth, torque, angle, a, b, tau, rising, w):
@@ -225,6 +261,12 @@ def analyze_hysteresis_data(data: dict, rated_torque_Nm: float, thresholds_Nm=No
     torque = np.asarray(data["torque_Nm"], float)
     angle = np.asarray(data["output_deg"], float) * 60.0  # [arcmin]
     notes = []
+    spikes = torque_spikes(torque, T_R)
+    if spikes.any():
+        keep = ~spikes
+        torque, angle = torque[keep], angle[keep]
+        notes.append(f"removed {int(spikes.sum())} torque spike(s) (a sample more than {SPIKE_FRACTION * 100:g} % T_R and 8 robust "
+                     f"sigmas off the smoothed torque)")
     hi, lo = float(torque.max()), float(torque.min())
     if hi < MIN_REACH * T_R or lo > -MIN_REACH * T_R:
         raise TestDataError(
