@@ -143,15 +143,19 @@ class HysteresisResult:
 
 
 def _moving_average(x: np.ndarray, k: int) -> np.ndarray:
-    """Centred moving average over ``k`` samples (shorter at the ends)."""
-    if k <= 1:
-        return x.copy()
-    c = np.concatenate(([0.0], np.cumsum(x)))
+    """Centred moving average over ``k`` (odd) samples, shorter at the ends."""
     n = x.size
-    i = np.arange(n)
-    lo = np.clip(i - k // 2, 0, n)
-    hi = np.clip(i - k // 2 + k, 0, n)
-    return (c[hi] - c[lo]) / (hi - lo)
+    if k <= 1 or n < k:
+        return x.astype(float, copy=True)
+    h = k // 2
+    c = np.concatenate(([0.0], np.cumsum(x)))
+    out = np.empty(n)
+    out[h:n - h] = (c[k:] - c[:-k]) / k
+    i = np.arange(h)
+    out[:h] = c[i + h + 1] / (i + h + 1)  # the first samples: from the start
+    j = np.arange(n - h, n)
+    out[n - h:] = (c[n] - c[j - h]) / (n - j + h)  # the last: to the end
+    return out
 
 
 def _schmitt(torque: np.ndarray, level: float) -> np.ndarray:
@@ -182,7 +186,7 @@ def smoothing_width(torque: np.ndarray, rated_torque: float) -> int:
     return 2 * int(0.5 * SMOOTH_FRACTION * typical) + 1  # odd: centred, no lag
 
 
-def find_turning_points(torque: np.ndarray, rated_torque: float):
+def find_turning_points(torque: np.ndarray, rated_torque: float, k: int | None = None):
     """Indices of the turning points and the smoothed torque.
 
     The Schmitt trigger runs on the smoothed torque, so that a lone spike of the sensor cannot flip it.
@@ -195,7 +199,7 @@ def find_turning_points(torque: np.ndarray, rated_torque: float):
         The smoothed torque [N m].
     """
     level = SCHMITT_FRACTION * rated_torque
-    smooth = _moving_average(torque, smoothing_width(torque, rated_torque))
+    smooth = _moving_average(torque, smoothing_width(torque, rated_torque) if k is None else k)
     excursions = _excursions(_schmitt(smooth, level))
     turns = []
     for j, (a, b, s) in enumerate(excursions):
@@ -213,13 +217,13 @@ def find_turning_points(torque: np.ndarray, rated_torque: float):
     return np.asarray(turns, int), smooth
 
 
-def torque_spikes(torque: np.ndarray, rated_torque: float) -> np.ndarray:
+def torque_spikes(torque: np.ndarray, rated_torque: float, k: int | None = None) -> np.ndarray:
     """Samples whose torque departs from its smoothed value by more than 8 robust sigmas and 5 % T_R.
 
     A centred moving average follows a ramp exactly and rounds a turning point by at most ~0.3 % T_R,
     so a departure beyond 5 % T_R is a glitch of the sensor or the acquisition, not the test.
     """
-    k = smoothing_width(torque, rated_torque)
+    k = smoothing_width(torque, rated_torque) if k is None else k
     smooth = _moving_average(torque, k)
     resid = torque - smooth
     mad = float(np.median(np.abs(resid - np.median(resid))))
@@ -261,7 +265,8 @@ def analyze_hysteresis_data(data: dict, rated_torque_Nm: float, thresholds_Nm=No
     torque = np.asarray(data["torque_Nm"], float)
     angle = np.asarray(data["output_deg"], float) * 60.0  # [arcmin]
     notes = []
-    spikes = torque_spikes(torque, T_R)
+    k_smooth = smoothing_width(torque, T_R)
+    spikes = torque_spikes(torque, T_R, k_smooth)
     if spikes.any():
         keep = ~spikes
         torque, angle = torque[keep], angle[keep]
@@ -274,7 +279,7 @@ def analyze_hysteresis_data(data: dict, rated_torque_Nm: float, thresholds_Nm=No
             f"{'+' if hi < MIN_REACH * T_R else '-'}{MIN_REACH * 100:.0f} % of the rated torque (--rated-torque {T_R:g} N m); "
             f"the hysteresis test ramps through +-T_R both ways (check --rated-torque and the torque column's unit)"
         )
-    turns, smooth = find_turning_points(torque, T_R)
+    turns, smooth = find_turning_points(torque, T_R, k_smooth)
     branches = []
     for p, q in zip(turns[:-1], turns[1:]):
         branches.append((int(p), int(q), bool(smooth[q] > smooth[p])))
