@@ -148,3 +148,20 @@ def test_one_way_recording_gives_the_transmission_accuracy(tmp_path, capsys):
     # 20" at order 12 (p-p 40") plus the +-10" output and +-2"/6 input encoders of the virtual rig
     assert 40.0 - 1.0 < rows["transmission_accuracy_arcsec"]["measured"] < 40.0 + 2 * (10.0 + 2.0 / 6)
     assert "lost_motion_in_motion_arcsec" not in rows
+
+
+def test_an_input_is_never_overwritten(recordings, capsys):
+    d, hyst, te = recordings
+    as_pdf = hyst.with_suffix(".pdf")  # recordings whose names end like the outputs to be written
+    as_pdf.write_bytes(hyst.read_bytes())
+    te_html = te.with_suffix(".html")
+    te_html.write_bytes(te.read_bytes())
+    before = sha(as_pdf), sha(te_html)
+    for argv in (["datasheet", "--hysteresis", str(as_pdf), "--rated-torque", "150", "--out", str(hyst.with_suffix(".html")), "--pdf"],
+                 ["datasheet", "--recording", str(te_html), "--out", str(te_html)],
+                 ["rig", "hysteresis", str(as_pdf), "--rated-torque", "150", "--plot", str(as_pdf)],
+                 ["rig", "bidirectional", str(te), "--plot", str(as_pdf), "--config", str(as_pdf)]):
+        code = main(argv)
+        err = capsys.readouterr().err
+        assert code == 2 and "same file" in err, (argv, err)
+    assert (sha(as_pdf), sha(te_html)) == before

@@ -8,7 +8,25 @@ The command only parses, calls and prints.
 from __future__ import annotations
 
 from swingdrive.cli.common import add_config_argument, bounded_number, out_path, print_json, print_table
-from swingdrive.exceptions import DataError
+from swingdrive.exceptions import ConfigError, DataError
+
+
+def _same_file(a, b) -> bool:
+    import os
+
+    try:
+        return os.path.samefile(a, b)
+    except OSError:
+        return os.path.realpath(a) == os.path.realpath(b)
+
+
+def _refuse_overwrite(outputs, inputs) -> None:
+    """No output may be one of the inputs (the recordings, the spec, the config): refuse before any work."""
+    for o_name, o in outputs:
+        for i_name, i in inputs:
+            if o is not None and i is not None and _same_file(o, i):
+                raise ConfigError(f"{o_name}={str(o)!r}: is the same file as {i_name}; choose another output name "
+                                  f"(an input is never overwritten)")
 
 
 def cmd_datasheet(args) -> int:
@@ -21,6 +39,8 @@ def cmd_datasheet(args) -> int:
 
     html_path = out_path(args.out, "--out", (".html", ".htm"))
     pdf_path = out_path(str(html_path.with_suffix(".pdf")), "--pdf") if args.pdf else None
+    _refuse_overwrite([("--out", html_path), ("--pdf", pdf_path)],
+                      [("CONFIG", args.config), ("--hysteresis", args.hysteresis), ("--recording", args.recording), ("--spec", args.spec)])
     spec = read_spec(args.spec) if args.spec else None
     th = parse_thresholds(args.thresholds)
     cfg = load_config_warned(args.config)

@@ -25,6 +25,9 @@ def cmd_hysteresis(args) -> int:
     from swingdrive.rig.testio import as_test_error
 
     png = plot_path(args.plot)
+    from swingdrive.cli.datasheet_cmds import _refuse_overwrite
+
+    _refuse_overwrite([("--plot", png)], [("FILE", args.file)])
     th = parse_thresholds(args.thresholds)
     try:
         r = analyze_hysteresis(args.file, args.rated_torque, th, _read_options(args))
@@ -70,8 +73,11 @@ def cmd_bidirectional(args) -> int:
     from swingdrive.rig.bidirectional import analyze_bidirectional
     from swingdrive.rig.testio import as_test_error
 
-    cfg = _load(args)
     png = plot_path(args.plot)
+    from swingdrive.cli.datasheet_cmds import _refuse_overwrite
+
+    _refuse_overwrite([("--plot", png)], [("FILE", args.file), ("--config", args.config)])
+    cfg = _load(args)
     try:
         r = analyze_bidirectional(args.file, cfg.design, _read_options(args), bins_per_rev=args.bins_per_rev)
     except DataError as exc:
@@ -110,6 +116,9 @@ def cmd_simulate_test(args) -> int:
     from swingdrive.te import errors_from_table
 
     path = out_path(args.out, "--out", (".csv", ".csv.gz", ".parquet", ".pq"))
+    from swingdrive.cli.datasheet_cmds import _refuse_overwrite
+
+    _refuse_overwrite([("--out", path)], [("CONFIG", args.config)])
     cfg = load_config_warned(args.config)
     errors = errors_from_table(cfg.errors, cfg.design, cfg.path.parent if cfg.path else None)
     if args.test == "hysteresis":
