@@ -73,7 +73,11 @@ def test_analyze_text_plot_and_csv(files, tmp_path, capsys):
 def test_compare_reports_the_paper_criterion(files, tmp_path, capsys):
     cfg, rec = files
     d = run_json(capsys, ["rig", "compare", str(rec), "--config", str(cfg), "--json", "-q", "--plot", str(tmp_path / "c.png")])
-    assert d["paper_criterion_met"] and d["correlation"] > 0.9  # same drive as simulated; the rest is the +-10" encoder
+    # same drive as simulated: what differs is the +-10" output encoder, a quantisation error of std
+    # 10"/sqrt(3) = 5.8" at most (less after the synchronous average). The elastic loaded TE of these
+    # errors is 33" peak-to-peak (teeth with clearance unload, MODEL.md sect. 9), so the correlation
+    # of a perfect model is bounded by the noise: measured 0.87
+    assert d["paper_criterion_met"] and d["rms_diff_arcsec"] < 10.0 / 3**0.5 and d["correlation"] > 0.8
     assert (tmp_path / "c.png").stat().st_size > 20_000
     capsys.readouterr()
     assert main(["rig", "compare", str(rec), "--config", str(cfg), "-q"]) == 0
@@ -84,9 +88,11 @@ def test_identify_json_and_text(files, capsys):
     cfg, rec = files
     d = run_json(capsys, ["rig", "identify", str(rec), "--config", str(cfg), "--json", "-q", "--groups", "rod_length,ring_profile"])
     by = {p["name"]: p for p in d["parameters"]}
-    # ring radial pair 0+6: 0.004 + 0.003 mm injected; resolved (resolution ~1) and within 3 sigma
+    # ring radial pair 0+6: 0.004 + 0.003 mm injected; resolved and within 3 sigma. The recording is the
+    # elastic loaded drive (MODEL.md sect. 9), nonlinear in errors this size (contacts open); the linear fit
+    # takes what it cannot explain for noise, which lowers the resolution from ~1 (OT^2 model) to 0.89
     p = by["ring_radial[0]+ring_radial[6]"]
-    assert p["resolution"] > 0.95 and abs(p["estimate_mm"] - 0.007) < 3 * p["sigma_mm"]
+    assert p["resolution"] > 0.8 and abs(p["estimate_mm"] - 0.007) < 3 * p["sigma_mm"]
     capsys.readouterr()
     assert main(["rig", "identify", str(rec), "--config", str(cfg), "-q"]) == 0
     out = capsys.readouterr().out

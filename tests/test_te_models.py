@@ -10,16 +10,19 @@ from swingdrive import Design, PAPER_DESIGN
 from swingdrive.te import ERROR_GROUPS, ErrorSet, WGProfileError, influence_matrix, paper_errors, transmission_error
 from swingdrive.te.api import per_tooth_te
 from swingdrive.te.first_order import first_order_coefficients
+from swingdrive.load import LoadSpec
 
 D = PAPER_DESIGN
 PHI = np.radians(np.arange(0.0, 360.0 * 6, 2.0))  # one ring revolution, 2 deg WG steps
 TEETH = np.arange(D.movable_teeth)
+NO_LOAD = LoadSpec(torque=0.0)  # the loaded combination at zero torque: errors alone move the ring
 
 
 @pytest.mark.parametrize("model", ["paper", "linear", "exact"])
 @pytest.mark.parametrize("combine", ["single", "rigid", "loaded"])
 def test_zero_errors_give_zero_te(model, combine):
-    res = transmission_error(D, ErrorSet.zero(D), PHI, model=model, combine=combine)
+    # loaded: the zero-load limit (at a torque the TE is the elastic wind-up, tests/test_load.py)
+    res = transmission_error(D, ErrorSet.zero(D), PHI, model=model, combine=combine, load=NO_LOAD)
     assert res.valid.mean() > 0.8  # most points are outside the dwell masks
     # exact: Newton on the nominal geometry stops at round-off, ~1e-14 rad
     assert np.abs(res.te).max() < 1e-12
@@ -72,7 +75,7 @@ def test_uniform_pitch_error_rotates_the_ring_as_a_whole():
         # exact: a rigid rotation is reproduced to the Newton tolerance (1e-13 rad)
         assert np.abs(te[valid] - expected).max() < 1e-12, model
     for combine in ("rigid", "loaded"):
-        res = transmission_error(D, e, PHI, model="exact", combine=combine)
+        res = transmission_error(D, e, PHI, model="exact", combine=combine, load=NO_LOAD)
         assert np.abs(res.te[res.valid] - expected).max() < 1e-12
         assert not res.jam.any()  # a rigid rotation keeps every tooth in contact
 
@@ -132,13 +135,38 @@ def test_linear_and_paper_differ_where_the_printed_signs_are_wrong():
 def test_influence_matrix_equals_direct_evaluation():
     rng = np.random.default_rng(7)
     for model in ("paper", "linear"):
-        inf = influence_matrix(D, PHI, model=model, combine="loaded", wg_orders=(2, 3))
+        inf = influence_matrix(D, PHI, model=model, combine="single", wg_orders=(2, 3))
         vec = rng.normal(0.0, 0.003, size=len(inf.names))
         e = ErrorSet.from_vector(D, vec, wg_orders=(2, 3))
         np.testing.assert_allclose(e.to_vector((2, 3)), vec, atol=1e-15)  # round trip
-        direct = transmission_error(D, e, PHI, model=model, combine="loaded")
+        direct = transmission_error(D, e, PHI, model=model, combine="single")
         # same arithmetic in another order: agreement to round-off relative to the TE scale
         assert np.abs(inf.coeffs @ vec - direct.te).max() <= 1e-12 * np.abs(direct.te).max()
+
+
+@pytest.mark.parametrize("law", ["hertz", "linear"])
+def test_loaded_influence_matrix_is_the_tangent_of_the_elastic_equilibrium(law):
+    """MODEL.md sect. 9: the loaded TE is nonlinear in the errors (contacts that open, Hertz law);
+    the influence matrix is its tangent at the error-free equilibrium, so the remainder of
+    ``offset + coeffs @ params`` falls as the square of the error size."""
+    load = LoadSpec(contact_law=law, contact_stiffness=2e5 if law == "linear" else None)
+    rng = np.random.default_rng(7)
+    phi = PHI[::5]
+    inf = influence_matrix(D, phi, model="linear", combine="loaded", wg_orders=(2,), load=load)
+    base = rng.normal(0.0, 1.0, size=len(inf.names))
+    rest = []
+    sizes = (1e-6, 1e-5)  # mm: small enough that no tooth changes between loaded and unloaded
+    for size in sizes:
+        vec = base * size
+        direct = transmission_error(D, ErrorSet.from_vector(D, vec, wg_orders=(2,)), phi, model="linear",
+                                    combine="loaded", load=load)
+        rest.append(np.abs(inf.offset + inf.coeffs @ vec - direct.te).max())
+        first = np.abs(inf.coeffs @ vec).max()
+        assert rest[-1] < 0.02 * first, (size, rest[-1], first)
+    if law == "hertz":  # second-order remainder: 10x the errors, ~100x the remainder (>= 30x)
+        assert rest[1] / rest[0] > 30
+    else:  # linear springs and an unchanged loaded set: the equilibrium is linear in the gaps
+        assert rest[1] < 1e-9 * np.abs(inf.coeffs @ (base * sizes[1])).max()
 
 
 def test_rigid_combination_jams_on_interference_and_not_on_backlash():
@@ -159,11 +187,11 @@ def test_opposite_ring_rotation_is_supported():
     d = Design(ring_teeth=8, waves=2, ring_rotation="opposite", distribution_radius=48.0, rod_length=12.0)
     assert d.movable_teeth == 10
     e = replace(ErrorSet.zero(d), ring_pitch=np.full(d.ring_teeth, 0.01))
-    res = transmission_error(d, e, model="exact", combine="loaded", step_deg=2.0)
+    res = transmission_error(d, e, model="exact", combine="loaded", step_deg=2.0, load=NO_LOAD)
     # TE is signed so that positive = output leads in its own direction of rotation
     assert np.abs(res.te[res.valid] - 0.01 / d.pitch_radius).max() < 1e-12
-    z = transmission_error(d, paper_errors(d).scaled(1e-3), model="exact", combine="loaded", step_deg=2.0)
-    li = transmission_error(d, paper_errors(d).scaled(1e-3), model="linear", combine="loaded", step_deg=2.0)
+    z = transmission_error(d, paper_errors(d).scaled(1e-3), model="exact", combine="single", step_deg=2.0)
+    li = transmission_error(d, paper_errors(d).scaled(1e-3), model="linear", combine="single", step_deg=2.0)
     ok = z.valid & li.valid
     assert np.abs(z.te - li.te)[ok].max() < 1e-3 * np.abs(li.te[ok]).max()  # converged first order
 

@@ -32,8 +32,10 @@ Why the Monte Carlo is fast
 The ``paper`` and ``linear`` models are linear in the error parameters
 (:meth:`swingdrive.te.errors.ErrorSet.to_vector`), so the influence coefficients of a design are
 computed once and a chunk of assemblies is one matrix product: draws ``(n, n_params)`` times the
-coefficient matrix. For ``loaded`` that matrix is the OT^2-weighted drive influence
-``(n_params, n_phi)``; the mean, the RMS (a quadratic form with the Gram matrix) and the order
+coefficient matrix. For ``loaded`` that matrix is the drive influence ``(n_params, n_phi)``
+linearised about the error-free elastic equilibrium at ``[load] torque`` (MODEL.md sect. 9: the
+tangent-stiffness-weighted mean of the loaded teeth's TE; the error-free wind-up is left out, the
+metrics describe the TE the errors add); the mean, the RMS (a quadratic form with the Gram matrix) and the order
 amplitudes (a projection on ``cos``/``sin`` of the ring angle) are linear or quadratic in the
 draws and cost ``n_params^2`` per assembly, so only the peak-to-peak and max |TE| need the full
 ``(n, n_phi)`` product. For ``rigid`` the product is taken against the per-tooth tensor of the
@@ -1147,6 +1149,11 @@ def direct_metrics(design, spec: ToleranceSpec, params, *, model="linear", combi
     if orders is None:
         orders = default_orders(design) if full_rev else ()
     errors = ErrorSet.from_vector(design, params, spec.wg_orders)
+    if combine == "loaded":  # the TE the errors add, linearised about the loaded equilibrium (MODEL.md 9)
+        from swingdrive.load.solver import linearised_loaded_te
+
+        te, valid = linearised_loaded_te(design, errors, phi, model)
+        return {**te_metrics(te, valid, phi / design.signed_ratio, tuple(orders)), "jam": None}
     res = transmission_error(design, errors, phi, model=model, combine=combine)
     out = te_metrics(res.te, res.valid, res.ring_angle, tuple(orders))
     out["jam"] = bool(res.jam.any()) if combine == "rigid" else None

@@ -176,21 +176,71 @@ def tooth_set(design, load: LoadSpec, wg_angle, errors=None, model: str = "exact
     if phi.ndim != 1 or not np.all(np.isfinite(phi)):
         raise ConfigError("wg_angle: must be a 1-D array of finite angles [rad]")
     teeth = np.arange(design.movable_teeth)
-    state = mesh_state(design, phi, teeth)
+    if errors is None:
+        return tooth_set_from_te(design, load, mesh_state(design, phi, teeth))
+    pt, pv, state = per_tooth_te(design, errors, phi, teeth, model)
+    return tooth_set_from_te(design, load, state, pt, pv, errors)
+
+
+def tooth_set_from_te(design, load: LoadSpec, state, per_tooth=None, valid=None, errors=None) -> ToothSet:
+    """:class:`ToothSet` from an ideal mesh state of all teeth and per-tooth kinematic TE [rad].
+
+    ``per_tooth`` and ``valid`` as :func:`swingdrive.te.api.per_tooth_te` returns them (``None``:
+    the error-free drive); where ``valid`` is False the gap comes from :func:`linear_gap`.
+    """
     arm = design.direction * state.OT
     arm = np.where(np.abs(arm) < ARM_FLOOR, 0.0, arm)  # exactly at a dwell: round-off, no torque
-    if errors is None:
+    if per_tooth is None:
         gap = np.zeros(arm.shape)
     else:
-        pt, pv, _ = per_tooth_te(design, errors, phi, teeth, model)
-        gap = np.where(pv, arm * pt, linear_gap(design, errors, state))
+        gap = np.where(valid, arm * per_tooth, linear_gap(design, errors, state) if not valid.all() else 0.0)
     rho = state.O2V / state.O2U
     comp, m = contact_compliance(load, rho)
     u = state.phase
     with np.errstate(divide="ignore", invalid="ignore"):
-        e = np.where(np.abs(arm) > ARM_FLOOR, gap / arm, 0.0)
-    return ToothSet(phi, teeth, arm, state.OR, rho, gap, comp, m,
+        e = np.where(np.abs(arm) > ARM_FLOOR, gap / np.where(arm != 0, arm, 1.0), 0.0)
+    return ToothSet(state.wg_angle, state.teeth, arm, state.OR, rho, gap, comp, m,
                     relative_radius(design, u, "wg"), relative_radius(design, u, "ring"), e)
+
+
+def tangent_weights(ts: ToothSet, load: LoadSpec, torque: float):
+    """Normalised tangent stiffnesses ``w_j = k_j / sum k`` (n_phi, n_teeth) at ``torque`` [N·m], and ``dtheta``.
+
+    Linearised about the equilibrium of ``ts`` at ``torque``, a change ``dg_j`` of the gaps moves
+    the ring by ``ddtheta = sum_j (OT_s,j P'_j dg_j) / sum_j k_j`` with ``k_j = OT_s,j^2 P'_j``,
+    i.e. by the stiffness-weighted mean of the per-tooth TE changes ``dg_j / OT_s,j`` over the
+    loaded teeth. Returns ``w`` and the equilibrium ``dtheta`` [rad] (n_phi,).
+    """
+    sol = solve_tooth_set(ts, load, [torque])
+    _, dp = _forces(ts, sol.mesh_dtheta)
+    k = ts.arm**2 * dp[:, 0, :]
+    total = k.sum(-1, keepdims=True)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        w = np.where(total > 0, k / np.where(total > 0, total, 1.0), 0.0)
+    return w, sol.dtheta[:, 0]
+
+
+def linearised_loaded_te(design, errors, wg_angle, model: str = "linear", load: LoadSpec | None = None):
+    """The loaded TE of ``errors`` to first order about the error-free equilibrium at ``load.torque``.
+
+    ``sum_j w_j e_j`` with ``w`` the normalised tangent stiffnesses (:func:`tangent_weights`) and
+    ``e_j = g_j / OT_s,j`` each tooth's kinematic TE (gaps from the linear model where ``model``
+    masks a tooth). The error-free wind-up is left out: this is the TE the errors add. It is
+    what the fast Monte Carlo's influence matrix computes (:func:`swingdrive.te.api.influence_matrix`).
+
+    Returns
+    -------
+    te : ndarray (n_phi,) [rad]; valid : ndarray of bool (some tooth carries)
+    """
+    from swingdrive.te.api import per_tooth_te
+
+    load = LoadSpec() if load is None else load
+    phi = np.atleast_1d(np.asarray(wg_angle, dtype=float))
+    pt, pv, state = per_tooth_te(design, errors, phi, np.arange(design.movable_teeth), model)
+    w, _ = tangent_weights(tooth_set_from_te(design, load, state), load, float(load.torque))
+    ts = tooth_set_from_te(design, load, state, pt, pv, errors)
+    valid = w.sum(axis=1) > 0
+    return np.where(valid, (w * ts.kinematic_te).sum(axis=1), 0.0), valid
 
 
 # --- equilibrium --------------------------------------------------------------------------------
@@ -218,18 +268,22 @@ def _solve(ts: ToothSet, target):
     """``dtheta`` [rad] (n_phi, n_T) with ``_torque = target`` [N·mm] (n_phi, n_T) and a converged flag."""
     e = ts.kinematic_te
     big = np.abs(ts.arm) > 0.05 * np.abs(ts.arm).max()
-    e_use = np.where(big, e, np.nan)
-    centre = np.nanmean(e_use, axis=1) if np.any(big) else np.zeros(len(e))
-    centre = np.where(np.isfinite(centre), centre, 0.0)[:, None] * np.ones_like(target)
+    n_big = big.sum(axis=1)
+    centre = np.where(n_big > 0, np.where(big, e, 0.0).sum(axis=1) / np.maximum(n_big, 1), 0.0)
+    centre = centre[:, None] * np.ones_like(target)
     # a width from the linear stiffness of a unit approach: the angle at which one well-placed tooth
     # alone would carry the target, bounded below so that zero torque still has a bracket
-    arm_max = np.abs(ts.arm).max(axis=1)[:, None]
-    spread = np.nanmax(np.abs(e_use - centre[:, :1]), axis=1)[:, None] if np.any(big) else np.zeros_like(arm_max)
-    spread = np.where(np.isfinite(spread), spread, 0.0)
+    arm_max = np.maximum(np.abs(ts.arm).max(axis=1)[:, None], ARM_FLOOR)
+    spread = np.where(big, np.abs(e - centre[:, :1]), 0.0).max(axis=1)[:, None]
     c_min = ts.compliance.min(axis=1)[:, None]
     width = spread + (c_min * (np.abs(target) / arm_max + 1e-6) ** ts.exponent) / arm_max + 1e-12
     lo = centre - width
     hi = centre + width
+    # a torque of one sign needs a tooth with a moment arm of that sign (one tooth in return cannot
+    # drive the ring forward); such points have no equilibrium and are returned unsolved (NaN)
+    feasible = np.where(target > 0, (ts.arm > 0).any(1)[:, None], True) & np.where(
+        target < 0, (ts.arm < 0).any(1)[:, None], True)
+    target = np.where(feasible, target, 0.0)
     for _ in range(200):  # expand until F(lo) >= target >= F(hi) (F decreasing)
         f_lo, _ = _torque(ts, lo)
         f_hi, _ = _torque(ts, hi)
@@ -259,7 +313,7 @@ def _solve(ts: ToothSet, target):
         done = done | (hi - lo <= 4e-16 * np.maximum(np.abs(x), 1e-6))
         if done.all():
             break
-    return x, done
+    return np.where(feasible, x, np.nan), done & feasible
 
 
 @dataclass

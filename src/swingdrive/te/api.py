@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from swingdrive.exceptions import ConfigError
-from swingdrive.te.combine import COMBINES, combine_teeth, loaded_weights
+from swingdrive.te.combine import COMBINES, combine_teeth
 from swingdrive.te.errors import ErrorSet, parameter_groups, parameter_names
 from swingdrive.te.first_order import first_order_coefficients
 
@@ -118,7 +118,8 @@ def per_tooth_te(design, errors: ErrorSet, wg_angle, teeth, model: str):
 
 
 def transmission_error(design, errors: ErrorSet | None = None, wg_angle=None, *, model: str = "linear",
-                       combine: str = "loaded", tooth: int = 0, step_deg: float = DEFAULT_STEP_DEG) -> TEResult:
+                       combine: str = "loaded", tooth: int = 0, step_deg: float = DEFAULT_STEP_DEG,
+                       load=None) -> TEResult:
     """Transmission error of the drive (MODEL.md sect. 6-7).
 
     Parameters
@@ -134,6 +135,11 @@ def transmission_error(design, errors: ErrorSet | None = None, wg_angle=None, *,
         The tooth followed with ``combine="single"``.
     step_deg : float
         WG step [deg] of the default grid.
+    load : swingdrive.load.LoadSpec, optional
+        ``combine="loaded"`` only: contact law, materials and the transmitted torque ``load.torque``
+        [N·m] (default :class:`~swingdrive.load.LoadSpec`: 20 N·m, Hertz law, steel). The TE is then
+        the ring deviation of the elastic equilibrium (MODEL.md sect. 9, :func:`swingdrive.load.solve_load`),
+        wind-up included: negative = ring behind.
     """
     _check_choice("model", model, MODELS)
     _check_choice("combine", combine, COMBINES)
@@ -143,8 +149,19 @@ def transmission_error(design, errors: ErrorSet | None = None, wg_angle=None, *,
         raise ConfigError("wg_angle: must be finite")
     teeth = _teeth_for(design, combine, tooth)
     pt, pv, state = per_tooth_te(design, errors, phi, teeth, model)
-    te, ok, jam = combine_teeth(pt, state, pv, combine)
     info = {}
+    if combine == "loaded":
+        from swingdrive.load import LoadSpec
+        from swingdrive.load.solver import solve_tooth_set, tooth_set_from_te
+
+        load = LoadSpec() if load is None else load
+        sol = solve_tooth_set(tooth_set_from_te(design, load, state, pt, pv, errors), load, [load.torque])
+        ok = sol.converged[:, 0].copy()  # False where no tooth can carry the torque (one tooth in return)
+        te, jam = np.where(ok, sol.dtheta[:, 0], 0.0), np.zeros(len(phi), dtype=bool)
+        info.update(load_torque_Nm=float(load.torque), contact_law=load.contact_law,
+                    teeth_loaded_min=int(sol.teeth_loaded.min()), teeth_loaded_max=int(sol.teeth_loaded.max()))
+    else:
+        te, ok, jam = combine_teeth(pt, state, pv, combine)
     if model == "exact":
         from swingdrive.te.first_order import valid_mask
 
@@ -166,14 +183,23 @@ class Influence:
     names: list
     groups: list
     wg_orders: tuple
+    offset: np.ndarray | None = None  # (n_phi,) [rad] ``loaded``: the error-free drive's TE at the load
+    # torque (wind-up and mesh ripple); the linearised loaded TE is ``offset + coeffs @ params``
+    load_torque_Nm: float | None = None
 
 
 def influence_matrix(design, wg_angle=None, *, model: str = "linear", combine: str = "loaded", tooth: int = 0,
-                     wg_orders=(), step_deg: float = DEFAULT_STEP_DEG) -> Influence:
+                     wg_orders=(), step_deg: float = DEFAULT_STEP_DEG, load=None) -> Influence:
     """Influence coefficients of every error parameter on the drive's TE.
 
-    Only the linear combinations exist as a matrix: ``single`` and ``loaded`` (with the ideal
-    drive's weights); ``rigid`` takes a maximum and is evaluated per assembly instead.
+    ``single`` is linear in the errors. ``loaded`` is linearised about the error-free drive's
+    elastic equilibrium at ``load.torque`` (MODEL.md sect. 9): a change ``dg_j`` of tooth ``j``'s
+    gap moves the ring by ``sum_j w_j dg_j / OT_s,j`` with ``w_j = k_j / sum k`` the tangent contact
+    stiffnesses of the loaded teeth (:func:`swingdrive.load.solver.tangent_weights`); the gaps come
+    from the linear model where the TE model masks a tooth, so the dwell teeth keep their share.
+    ``te = offset + coeffs @ params`` to first order; exact as long as no tooth changes from loaded
+    to unloaded and the contact law is linear. ``rigid`` takes a maximum and is evaluated per
+    assembly instead.
     """
     _check_choice("model", model, ("paper", "linear"))
     _check_choice("combine", combine, ("single", "loaded"))
@@ -183,10 +209,27 @@ def influence_matrix(design, wg_angle=None, *, model: str = "linear", combine: s
     per = c.matrix(design, tuple(wg_orders))  # (n_phi, n_teeth, n_params)
     if combine == "single":
         coeffs, valid = per[:, 0, :], c.valid[:, 0]
+        offset, torque = None, None
     else:
-        w = loaded_weights(c.state, c.valid)
-        total = w.sum(axis=1)
-        valid = total > 0
-        coeffs = np.einsum("pt,ptk->pk", np.where(valid[:, None], w / np.where(valid, total, 1.0)[:, None], 0.0), per)
+        from swingdrive.load import LoadSpec
+        from swingdrive.load.solver import linear_gap, tangent_weights, tooth_set_from_te
+
+        load = LoadSpec() if load is None else load
+        torque = float(load.torque)
+        ts = tooth_set_from_te(design, load, c.state)
+        w, offset = tangent_weights(ts, load, torque)
+        # gap coefficients [mm/mm]: OT_s times the per-tooth TE coefficients where the model is valid,
+        # the linear gap of each unit error where it masks the tooth
+        arm = ts.arm
+        gaps = arm[..., None] * per
+        if not c.valid.all():
+            n_par = per.shape[-1]
+            lin = np.stack([linear_gap(design, ErrorSet.from_vector(design, np.eye(n_par)[k], wg_orders), c.state)
+                            for k in range(n_par)], -1)
+            gaps = np.where(c.valid[..., None], gaps, lin)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            per_arm = np.where(arm != 0, w / np.where(arm != 0, arm, 1.0), 0.0)
+        coeffs = np.einsum("pt,ptk->pk", per_arm, gaps)
+        valid = w.sum(axis=1) > 0
     return Influence(model, combine, phi, coeffs, valid, parameter_names(design, wg_orders),
-                     parameter_groups(design, wg_orders), tuple(wg_orders))
+                     parameter_groups(design, wg_orders), tuple(wg_orders), offset, torque)

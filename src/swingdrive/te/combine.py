@@ -1,20 +1,26 @@
-"""From one tooth to the drive (MODEL.md sect. 7): ``single``, ``rigid`` and ``loaded``.
+"""From one tooth to the drive (MODEL.md sect. 7 and 9): ``single``, ``rigid`` and ``loaded``.
 
 - ``single``: one tooth through its whole cycle, lift and return, as the paper draws its curves
   (Wei 2020, Fig. 6).
-- ``rigid`` (no load): only teeth in their lift interval push the ring, each can push but not pull,
-  so the ring sits where the most advanced of them puts it: ``max_j TE_j`` over driving teeth.
-  Teeth in their return interval are pushed back by the ring against the WG; a ring ahead of what
-  one of them allows would make that roller enter the WG. Such points, where no ring position
-  satisfies every tooth within :data:`JAM_TOL_RAD`, are reported as jams.
-- ``loaded``: all driving teeth stay in contact through equal normal contact stiffness ``k``.
-  A ring rotation ``d`` loads tooth ``j`` by ``k OT_j (d - TE_j)`` along its normal, which gives
-  the ring a torque ``k OT_j^2 (d - TE_j)``; torque balance under a steady load puts the ring at the
-  stiffness-weighted mean ``sum OT_j^2 TE_j / sum OT_j^2`` (the constant elastic wind-up
-  is not a transmission error and is left out).
+- ``rigid``: the **no-load limit** (``T -> 0+`` of the loaded drive when nothing interferes). Only
+  teeth in their lift interval push the ring, each can push but not pull, so the ring sits where
+  the most advanced of them puts it: ``max_j TE_j`` over driving teeth. Teeth in their return
+  interval are pushed back by the ring against the WG; a ring ahead of what one of them allows
+  would make that roller enter the WG. Such points, where no ring position satisfies every tooth
+  within :data:`JAM_TOL_RAD`, are reported as jams: in a real (elastic) drive they are preload,
+  which only ``loaded`` describes.
+- ``loaded``: the elastic, frictionless equilibrium of the ring under the transmitted torque
+  ``[load] torque`` (MODEL.md sect. 9), solved by :mod:`swingdrive.load.solver` and called from
+  :func:`swingdrive.te.api.transmission_error`. Teeth share the load through their contact
+  stiffnesses (rod factor ``(O2V/O2U)^2`` included), teeth that lose contact carry nothing, and the
+  TE includes the elastic wind-up.
+
+:func:`loaded_weights` and the ``"loaded"`` branch of :func:`combine_teeth` keep the weighting of
+MODEL.md sect. 7 (``OT^2``, every lift tooth, wind-up left out), superseded by sect. 9; they are
+kept only so that ``docs/load.md`` can measure how far that approximation is from the equilibrium.
 
 Teeth at a dwell point (masked by the first-order models, or non-converged in the exact model)
-drive nothing and are left out of every combination.
+drive nothing in ``rigid``.
 """
 
 from __future__ import annotations
@@ -26,7 +32,7 @@ JAM_TOL_RAD = 1e-9  # [rad] ~0.2 milli-arcsec: numerical noise of the exact solv
 
 
 def loaded_weights(state, valid):
-    """Torsional stiffness weights ``OT_j^2`` of the driving (lift, valid) teeth; zero elsewhere."""
+    """Superseded (MODEL.md sect. 7): weights ``OT_j^2`` of the driving (lift, valid) teeth; zero elsewhere."""
     return np.where(valid & state.lift, state.OT**2, 0.0)
 
 
