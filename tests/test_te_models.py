@@ -6,11 +6,18 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from swingdrive import Design, PAPER_DESIGN
-from swingdrive.te import ERROR_GROUPS, ErrorSet, WGProfileError, influence_matrix, paper_errors, transmission_error
+from swingdrive import PAPER_DESIGN, Design
+from swingdrive.load import LoadSpec
+from swingdrive.te import (
+    ERROR_GROUPS,
+    ErrorSet,
+    WGProfileError,
+    influence_matrix,
+    paper_errors,
+    transmission_error,
+)
 from swingdrive.te.api import per_tooth_te
 from swingdrive.te.first_order import first_order_coefficients
-from swingdrive.load import LoadSpec
 
 D = PAPER_DESIGN
 PHI = np.radians(np.arange(0.0, 360.0 * 6, 2.0))  # one ring revolution, 2 deg WG steps

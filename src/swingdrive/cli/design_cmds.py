@@ -39,7 +39,7 @@ def _unit(key: str) -> str:
     """Unit of a design-summary quantity ("" if none): from the table above or the key's ``_mm``/``_deg``/``_rad`` ending."""
     if key in _UNITS:
         return _UNITS[key]
-    for suffix, unit in (("_mm", "mm"), ("_deg", "deg"), ("_rad", "rad")):
+    for suffix, unit in (("_mm", "mm"), ("_deg", "deg"), ("_rad", "rad"), ("_Nm", "N·m")):
         if key.endswith(suffix):
             return unit
     return ""
@@ -49,8 +49,13 @@ def _unit(key: str) -> str:
 def cmd_design(args) -> int:
     from swingdrive.kinematics import design_summary
 
-    design = load_config(args.config).design
+    from swingdrive.load import torque_capacity
+
+    cfg = load_config(args.config)
+    design = cfg.design
     summary = design_summary(design)
+    # the error-free drive's torque capacity under the [load] table (MODEL.md sect. 9)
+    summary["torque_capacity_Nm"] = torque_capacity(design, cfg.load)
     if summary["undercut"] and args.strict:
         raise DesignError("; ".join(summary["warnings"]) + " (--strict)")
     for message in summary["warnings"]:

@@ -29,7 +29,7 @@ def cmd_te(args) -> int:
     csv_path = out_path(args.csv, "--csv") if args.csv else None
     png_path = plot_path(args.plot)
     res = transmission_error(cfg.design, errors, phi, model=args.model, combine=args.combine, tooth=args.tooth,
-                             step_deg=args.step_deg)
+                             step_deg=args.step_deg, load=cfg.load)
     if csv_path:
         with csv_path.open("w", newline="") as fh:
             w = csv.writer(fh)
@@ -67,6 +67,11 @@ def cmd_te(args) -> int:
     ]
     if args.combine == "rigid":
         rows.append(["jammed points", f"{int(res.jam.sum())}", "no ring position satisfies every tooth"])
+    if args.combine == "loaded":
+        rows.append(["load torque", f"{res.info['load_torque_Nm']:g}",
+                     f"N·m ([load] torque; {res.info['contact_law']} contacts, wind-up included)"])
+        rows.append(["mean TE", arcsec(float(v.mean()) if v.size else 0.0), "arcsec (the elastic wind-up)"])
+        rows.append(["teeth carrying, min / max", f"{res.info['teeth_loaded_min']} / {res.info['teeth_loaded_max']}", ""])
     if "unsolved_tooth_points" in res.info:
         rows.append(["unsolved tooth-points", f"{res.info['unsolved_tooth_points']}",
                      "no contact exists (roller wedged near a dwell); left out"])
@@ -176,7 +181,8 @@ def register(sub) -> None:
     p = sub.add_parser("te", help="transmission error of a config over WG angles")
     add_config_argument(p)
     p.add_argument("--model", choices=("paper", "linear", "exact"), default="linear")
-    p.add_argument("--combine", choices=("single", "rigid", "loaded"), default="loaded")
+    p.add_argument("--combine", choices=("single", "rigid", "loaded"), default="loaded",
+                   help="loaded: elastic equilibrium at [load] torque (default); rigid: the no-load limit; single: one tooth")
     p.add_argument("--tooth", type=int, default=0, help="tooth followed with --combine single")
     p.add_argument("--wg-angle", default=None, help="comma-separated WG angles [deg]; default one ring revolution")
     p.add_argument("--step-deg", type=float, default=0.5, help="WG step [deg] of the default grid")

@@ -64,6 +64,18 @@ def plot_paper_study(study, path_prefix):
     fig.savefig(name, dpi=110)
     plt.close(fig)
     files.append(name)
+    if getattr(study, "loaded_curves", None):
+        fig, ax = plt.subplots(figsize=(8, 3.5))
+        for m, res in study.loaded_curves.items():
+            plot_te(res, ax, label=m, unit="arcsec")
+        ax.set_title(f"all six errors, assembled drive at {study.loaded_torque_Nm:g} N·m (elastic teeth, wind-up included)",
+                     fontsize=9)
+        ax.legend(loc="upper right", fontsize=8)
+        fig.tight_layout()
+        name = f"{path_prefix}loaded_{study.loaded_torque_Nm:g}Nm.png"
+        fig.savefig(name, dpi=120)
+        plt.close(fig)
+        files.append(name)
     return files
 
 

@@ -77,10 +77,13 @@ class PaperStudy:
     rows: list = field(default_factory=list)
     facts: dict = field(default_factory=dict)
     ranking: dict = field(default_factory=dict)
+    loaded_curves: dict = field(default_factory=dict)  # model -> TEResult: all errors, every tooth, rig load
+    loaded_torque_Nm: float | None = None
 
     def to_dict(self) -> dict:
         return {
-            "conditions": {"error_mm": 0.006, "phase_deg": 60.0, "combine": self.combine, "design": "paper (Wei 2020, sect. 5)"},
+            "conditions": {"error_mm": 0.006, "phase_deg": 60.0, "combine": self.combine, "design": "paper (Wei 2020, sect. 5)",
+                           "loaded_torque_Nm": self.loaded_torque_Nm},
             "summary": self.rows,
             "ranking": self.ranking,
             "facts": self.facts,
@@ -88,9 +91,18 @@ class PaperStudy:
         }
 
 
+LOADED_ROW = "combined_loaded"
+LOADED_LABEL = "comprehensive error, assembled drive loaded by the rig's torque (Wei 2020 sect. 6)"
+
+
 def paper_study(design=None, *, models=("paper", "linear", "exact"), combine: str = "single", step_deg: float = 0.25,
-                tooth: int = 0) -> PaperStudy:
-    """Reproduce Wei 2020, Fig. 6a-g, and measure the stated facts (see module docstring)."""
+                tooth: int = 0, loaded_torque_Nm: float | None = 20.0) -> PaperStudy:
+    """Reproduce Wei 2020, Fig. 6a-g, and measure the stated facts (see module docstring).
+
+    With ``loaded_torque_Nm`` [N·m] (default 20, the paper's rig load, Wei 2020 sect. 6) the
+    combined error set is also solved for the assembled drive under that torque (every tooth, the
+    elastic equilibrium of MODEL.md sect. 9, Hertz contacts, steel): one more row and panel.
+    """
     from swingdrive.design import PAPER_DESIGN
 
     design = PAPER_DESIGN if design is None else design
@@ -112,6 +124,20 @@ def paper_study(design=None, *, models=("paper", "linear", "exact"), combine: st
             row[f"{m}_max_abs_deg"] = res.max_abs() * 180 / math.pi
             row[f"{m}_peak_to_peak_deg"] = res.peak_to_peak() * 180 / math.pi
             row[f"{m}_mid_lift_deg"] = float(np.degrees(res.te[mid])) if res.valid[mid] else None
+        study.rows.append(row)
+    if loaded_torque_Nm is not None:
+        from swingdrive.load import LoadSpec
+
+        load = LoadSpec(torque=float(loaded_torque_Nm))
+        study.loaded_torque_Nm = float(loaded_torque_Nm)
+        row = {"error": LOADED_ROW, "label": f"{LOADED_LABEL}: {loaded_torque_Nm:g} N·m"}
+        for m in models:
+            res = transmission_error(design, paper_errors(design), phi, model=m, combine="loaded", load=load)
+            study.loaded_curves[m] = res
+            row[f"{m}_max_abs_deg"] = res.max_abs() * 180 / math.pi
+            row[f"{m}_peak_to_peak_deg"] = res.peak_to_peak() * 180 / math.pi
+            row[f"{m}_mid_lift_deg"] = float(np.degrees(res.te[mid])) if res.valid[mid] else None
+            row[f"{m}_mean_deg"] = float(np.degrees(res.te[res.valid].mean())) if res.valid.any() else None
         study.rows.append(row)
     for m in models:
         by = {g: curves[(g, m)].max_abs() for g in ERROR_GROUPS}
