@@ -256,3 +256,25 @@ def test_bad_solver_input():
         solve_load(D, HERTZ, PHI, [np.nan])
     with pytest.raises(ConfigError, match="model='fancy'"):
         tooth_set(D, HERTZ, PHI, model="fancy")
+
+
+def test_ring_eccentricity_cancellation_needs_load():
+    """docs/load.md: paired teeth cancel a ring eccentricity only while both stay in contact. At light
+    load the tooth on the clearance side unloads and a once-per-ring-revolution TE survives; at 200 N·m
+    the contacts are compressed by more than the 6 um offset and the cancellation largely returns."""
+    from swingdrive.te.api import ring_revolution
+
+    phi = ring_revolution(D, 2.0)
+    e = paper_errors(D, "ring_eccentricity")
+    single = transmission_error(D, e, phi, model="linear", combine="single").peak_to_peak()
+
+    def added(t):
+        load = LoadSpec(torque=t)
+        r = transmission_error(D, e, phi, model="linear", combine="loaded", load=load)
+        z = transmission_error(D, None, phi, model="linear", combine="loaded", load=load)
+        return np.ptp(r.te - z.te)
+
+    light, heavy = added(1.0), added(200.0)
+    arcsec = np.radians(1 / 3600)
+    assert 10 * arcsec < light < 0.1 * single  # measured 28.7" against 682" for one tooth
+    assert heavy < 0.25 * light  # measured 4.0"
