@@ -8,7 +8,7 @@ import sys
 
 import numpy as np
 
-from swingdrive.cli.common import add_config_argument, load_config_warned, out_path, plot_path, print_json, print_table
+from swingdrive.cli.common import add_config_argument, bounded_number, load_config_warned, out_path, plot_path, print_json, print_table
 from swingdrive.exceptions import ConfigError
 
 ARCSEC = math.pi / 180.0 / 3600.0  # [rad] per arc-second
@@ -76,6 +76,9 @@ def cmd_tolerance(args) -> int:
                       scheduler=args.scheduler, exact_check=args.exact_check, spec_rad=spec_rad, csv=csv_path,
                       store_limit=args.store_limit)
     summary = res.summary(spec_rad)
+    loaded = _loaded_run(args, cfg, spec)
+    if loaded is not None:
+        summary["loaded"] = loaded.to_dict()
     if png_path:
         from swingdrive.plot.tolerance_plots import plot_tolerance_distribution
 
@@ -111,10 +114,45 @@ def cmd_tolerance(args) -> int:
         ex = summary["exact_check"]
         print(f"exact model on the first {ex['samples']} assemblies: peak-to-peak differs by at most "
               f"{ex['max_abs_diff_peak_to_peak_deg'] * 3600:.4f}\" ({100 * ex['max_rel_diff_peak_to_peak']:.3f} %)")
+    if loaded is not None:
+        _print_loaded(loaded)
     for f, what in ((csv_path, "per-assembly metrics"), (png_path, "plot")):
         if f:
             print(f"{what} written to {f}")
     return 0
+
+
+def _loaded_run(args, cfg, spec):
+    """``--loaded`` / ``--spec-lost-motion-arcmin``: the loaded drive's figures per assembly (issue 9)."""
+    if not (getattr(args, "loaded", False) or getattr(args, "spec_lost_motion_arcmin", None) is not None):
+        return None
+    from swingdrive.analysis.load_tolerance import load_monte_carlo
+
+    samples = args.loaded_samples if args.loaded_samples is not None else args.samples
+    model = args.model if args.model in ("linear", "paper") else "linear"
+    done = (lambda k: print(f"\rloaded drive: {k}/{samples} assemblies", end="", file=sys.stderr)) if _progress(args) else None
+    out = load_monte_carlo(cfg.design, spec, samples=samples, seed=args.seed, load=cfg.load, model=model,
+                           spec_lost_motion_arcmin=args.spec_lost_motion_arcmin, progress=done)
+    if done:
+        print(file=sys.stderr)
+    return out
+
+
+def _print_loaded(r):
+    d = r.to_dict()
+    print(f"\nloaded drive ([load] torque {r.load_torque_Nm:g} N·m, rated {r.rated_torque_Nm:.4g} N·m, {r.positions} "
+          f"positions, {r.samples} assemblies, gaps from the {r.model} model):")
+    rows = []
+    for key, label in (("lost_motion_arcmin", "lost motion [arcmin]"), ("backlash_arcmin", "backlash [arcmin]"),
+                       ("preload_N", "preload [N]"), ("loaded_te_p2p_arcsec", "loaded TE p-p [arcsec]"),
+                       ("loaded_te_mean_arcsec", "loaded TE mean [arcsec]")):
+        st = d[key]
+        rows.append([label] + [f"{st[k]:.4g}" for k in ("mean", "std", "p50", "p95", "p99", "max")])
+    print_table(rows, ["figure", "mean", "std", "p50", "p95", "p99", "max"])
+    print(f"assemblies whose loaded set of teeth differs from the error-free drive (loaded TE solved exactly): "
+          f"{r.exact_resolves} of {r.samples}")
+    if r.lost_motion_yield is not None:
+        print(f"yield P(lost motion <= {r.spec_lost_motion_arcmin:g} arcmin): {100 * r.lost_motion_yield:.2f} %")
 
 
 def cmd_sensitivity(args) -> int:
@@ -217,6 +255,11 @@ def register(subparsers) -> None:
                    help="keep per-assembly values up to N assemblies, stream the statistics above "
                         "(default: 256 MiB of values, ~5e6 assemblies)")
     p.add_argument("--spec-arcsec", type=float, default=None, help="peak-to-peak budget [arcsec]: report the yield")
+    p.add_argument("--loaded", action="store_true",
+                   help="also per assembly: lost motion, backlash, preload, loaded TE at [load] torque (docs/load.md)")
+    p.add_argument("--spec-lost-motion-arcmin", type=bounded_number("--spec-lost-motion-arcmin", unit="arcmin", minimum=0.0,
+                   min_inclusive=False), default=None, help="lost-motion budget [arcmin]: report its yield (implies --loaded)")
+    p.add_argument("--loaded-samples", type=_count, default=None, help="assemblies of the loaded run (default --samples)")
     p.add_argument("--orders", default=None, help="orders per ring revolution to report, e.g. 1,12 (default 1,Zk)")
     p.add_argument("--csv", default=None, metavar="FILE", help="write per-assembly metrics")
     p.add_argument("--plot", default=None, metavar="FILE", help="histogram and CDF of peak-to-peak (PNG)")

@@ -264,6 +264,21 @@ def _torque(ts: ToothSet, dtheta):
     return (arm * p).sum(-1), (arm**2 * dp).sum(-1)
 
 
+def _torque_rows(ts: ToothSet, rows, dtheta):
+    """Ring torque [N·mm] and ``-dF/d dtheta`` for flat pairs: row indices ``rows`` and deviations ``dtheta`` (m,)."""
+    arm = ts.arm[rows]
+    sp = np.maximum(ts.gap[rows] - arm * dtheta[:, None], 0.0)
+    n = 1.0 / ts.exponent
+    if n == 1.0:
+        p = sp / ts.compliance[rows]
+        dp = np.where(sp > 0.0, 1.0 / ts.compliance[rows], 0.0)
+    else:
+        p = (sp / ts.compliance[rows]) ** n
+        with np.errstate(divide="ignore", invalid="ignore"):
+            dp = np.where(sp > 0.0, n * p / np.where(sp > 0.0, sp, 1.0), 0.0)
+    return (arm * p).sum(-1), (arm * arm * dp).sum(-1)
+
+
 def _solve(ts: ToothSet, target):
     """``dtheta`` [rad] (n_phi, n_T) with ``_torque = target`` [N·mm] (n_phi, n_T) and a converged flag."""
     e = ts.kinematic_te
@@ -284,35 +299,48 @@ def _solve(ts: ToothSet, target):
     feasible = np.where(target > 0, (ts.arm > 0).any(1)[:, None], True) & np.where(
         target < 0, (ts.arm < 0).any(1)[:, None], True)
     target = np.where(feasible, target, 0.0)
+    # from here on flat over (row, torque) pairs, iterating only the pairs not yet solved
+    n_phi, n_t = target.shape
+    rows = np.repeat(np.arange(n_phi), n_t)
+    tgt, lo, hi = target.ravel(), lo.ravel().copy(), hi.ravel().copy()
+    act = np.arange(tgt.size)
     for _ in range(200):  # expand until F(lo) >= target >= F(hi) (F decreasing)
-        f_lo, _ = _torque(ts, lo)
-        f_hi, _ = _torque(ts, hi)
-        bad_lo, bad_hi = f_lo < target, f_hi > target
-        if not (bad_lo.any() or bad_hi.any()):
+        r = rows[act]
+        f_lo, _ = _torque_rows(ts, r, lo[act])
+        f_hi, _ = _torque_rows(ts, r, hi[act])
+        bad_lo, bad_hi = f_lo < tgt[act], f_hi > tgt[act]
+        bad = bad_lo | bad_hi
+        if not bad.any():
             break
-        lo = np.where(bad_lo, lo - 2.0 * (hi - lo), lo)
-        hi = np.where(bad_hi, hi + 2.0 * (hi - lo), hi)
+        w = hi[act] - lo[act]
+        lo[act] = np.where(bad_lo, lo[act] - 2.0 * w, lo[act])
+        hi[act] = np.where(bad_hi, hi[act] + 2.0 * w, hi[act])
+        act = act[bad]
     x = 0.5 * (lo + hi)
-    scale = np.maximum(np.abs(target), 1e-9 * arm_max)
-    done = np.zeros(target.shape, dtype=bool)
+    scale = np.maximum(np.abs(tgt), 1e-9 * arm_max[rows, 0])
+    done = np.zeros(tgt.size, dtype=bool)
+    act = np.arange(tgt.size)
     for _ in range(MAX_ITER):
-        f, k = _torque(ts, x)
-        r = f - target
-        done = np.abs(r) <= TOL_REL * scale + 1e-14
-        # bracket update: F decreasing, so r > 0 means the root lies above x
-        lo = np.where(r > 0, x, lo)
-        hi = np.where(r < 0, x, hi)
-        if done.all():
-            break
+        xa = x[act]
+        f, k = _torque_rows(ts, rows[act], xa)
+        res = f - tgt[act]
+        conv = np.abs(res) <= TOL_REL * scale[act] + 1e-14
+        # bracket update: F decreasing, so res > 0 means the root lies above x
+        la = np.where(res > 0, xa, lo[act])
+        ha = np.where(res < 0, xa, hi[act])
+        lo[act], hi[act] = la, ha
         with np.errstate(divide="ignore", invalid="ignore"):
-            newton = x + r / k
-        ok = (k > 0) & (newton > lo) & (newton < hi)
-        mid = 0.5 * (lo + hi)
-        x = np.where(done, x, np.where(ok, newton, mid))
+            newton = xa + res / k
+        ok = (k > 0) & (newton > la) & (newton < ha)
+        xn = np.where(conv, xa, np.where(ok, newton, 0.5 * (la + ha)))
         # an exhausted bracket (zero-torque interval, round-off) is solved
-        done = done | (hi - lo <= 4e-16 * np.maximum(np.abs(x), 1e-6))
-        if done.all():
+        conv = conv | (ha - la <= 4e-16 * np.maximum(np.abs(xn), 1e-6))
+        x[act] = xn
+        done[act[conv]] = True
+        act = act[~conv]
+        if act.size == 0:
             break
+    x, done = x.reshape(n_phi, n_t), done.reshape(n_phi, n_t)
     return np.where(feasible, x, np.nan), done & feasible
 
 

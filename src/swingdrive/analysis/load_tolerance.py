@@ -1,0 +1,221 @@
+"""Tolerances of the loaded drive: lost motion, backlash, preload and loaded TE of built drives (issue 9).
+
+Each assembly drawn by :func:`swingdrive.analysis.tolerance.draw_assemblies` (the same assemblies
+as ``swingdrive tolerance`` for the same seed) is a set of per-tooth gaps ``g_j = OT_s e_j``: a
+matrix product of its parameter vector with the gap influence tensor of a first-order model
+(``linear`` or ``paper``; the linear gap where the model masks a dwell tooth). Its datasheet
+figures follow from the elastic equilibrium (MODEL.md sect. 9):
+
+- **lost motion, backlash, preload** are nonlinear in the gaps by nature (a contact opens, the
+  free play is a max/min over teeth), so they are always solved exactly, every assembly and
+  position at once (the solver of :mod:`swingdrive.load.solver` is vectorised over rows, and the
+  rows here are assembly x position);
+- **loaded TE** at ``[load] torque`` is first linearised about the error-free equilibrium: the
+  stiffness-weighted mean ``sum_j w_j e_j`` of the loaded teeth (one influence matrix, a matrix
+  product per chunk). Where the linearised state loads a different set of teeth than the
+  error-free drive (a tooth unloads, or a return tooth engages), the linearisation is not the
+  drive: those assemblies are detected and re-solved exactly, and the run reports how many (a tooth
+  at a dwell, whose change carries less than 0.1 % of the torque, does not count).
+
+Positions: :func:`swingdrive.load.datasheet_positions` (default 72), which visit the whole ring
+revolution and every mesh phase; the loaded TE peak-to-peak is taken over the same positions.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from swingdrive.exceptions import ConfigError
+from swingdrive.load import LoadSpec, datasheet_positions, torque_capacity
+from swingdrive.load.solver import (
+    RAD_PER_ARCMIN,
+    RAD_PER_ARCSEC,
+    ToothSet,
+    linear_gap,
+    solve_tooth_set,
+    tangent_weights,
+    tooth_set_from_te,
+    zero_torque_interval,
+)
+
+DEFAULT_POSITIONS = 72
+RESOLVE_REL = 1e-3  # a tooth changing between loaded and unloaded triggers the exact solve when the force of
+# its approach, times its arm, exceeds 0.1 % of the load torque: below that the linearisation's error is smaller
+CHUNK_ROWS = 40_000  # assembly-positions solved together: ~40k x 10 teeth x 4 torques work arrays (~10 MB)
+
+
+@dataclass
+class LoadToleranceResult:
+    """Per-assembly datasheet figures of a Monte Carlo of the loaded drive.
+
+    Arrays have one value per assembly: ``lost_motion_arcmin`` (max over positions),
+    ``backlash_arcmin`` (max), ``preload_N`` (max contact force at zero torque),
+    ``loaded_te_p2p_arcsec`` and ``loaded_te_mean_arcsec`` (error part at the load torque,
+    wind-up of the error-free drive left out), ``resolved`` (True where the loaded set changed and
+    the loaded TE was solved exactly).
+    """
+
+    samples: int
+    seed: int
+    model: str
+    load_torque_Nm: float
+    rated_torque_Nm: float
+    positions: int
+    lost_motion_arcmin: np.ndarray
+    backlash_arcmin: np.ndarray
+    preload_N: np.ndarray
+    loaded_te_p2p_arcsec: np.ndarray
+    loaded_te_mean_arcsec: np.ndarray
+    resolved: np.ndarray
+    spec_lost_motion_arcmin: float | None = None
+    info: dict = field(default_factory=dict)
+
+    @property
+    def exact_resolves(self) -> int:
+        """Assemblies whose loaded set of teeth differs from the error-free drive's (solved exactly)."""
+        return int(self.resolved.sum())
+
+    @property
+    def lost_motion_yield(self) -> float | None:
+        if self.spec_lost_motion_arcmin is None:
+            return None
+        return float(np.mean(self.lost_motion_arcmin <= self.spec_lost_motion_arcmin))
+
+    def to_dict(self) -> dict:
+        def stats(v):
+            return {"mean": float(v.mean()), "std": float(v.std()), "p50": float(np.percentile(v, 50)),
+                    "p95": float(np.percentile(v, 95)), "p99": float(np.percentile(v, 99)), "max": float(v.max())}
+
+        return {
+            "samples": self.samples, "seed": self.seed, "model": self.model, "load_torque_Nm": self.load_torque_Nm,
+            "rated_torque_Nm": self.rated_torque_Nm, "positions": self.positions,
+            "lost_motion_arcmin": stats(self.lost_motion_arcmin), "backlash_arcmin": stats(self.backlash_arcmin),
+            "preload_N": stats(self.preload_N), "loaded_te_p2p_arcsec": stats(self.loaded_te_p2p_arcsec),
+            "loaded_te_mean_arcsec": stats(self.loaded_te_mean_arcsec),
+            "exact_resolves": self.exact_resolves, "spec_lost_motion_arcmin": self.spec_lost_motion_arcmin,
+            "lost_motion_yield": self.lost_motion_yield, **self.info,
+        }
+
+
+def gap_tensor(design, wg_angle, model: str = "linear", wg_orders=()):
+    """Gap influence ``G`` [mm/mm] ``(n_phi, n_teeth, n_params)``: ``g = G @ params``, and the ideal state."""
+    from swingdrive.te.errors import ErrorSet
+    from swingdrive.te.first_order import first_order_coefficients
+
+    c = first_order_coefficients(design, wg_angle, None, model)
+    per = c.matrix(design, tuple(wg_orders))
+    arm = design.direction * c.state.OT
+    gaps = arm[..., None] * per
+    if not c.valid.all():
+        n_par = per.shape[-1]
+        lin = np.stack([linear_gap(design, ErrorSet.from_vector(design, np.eye(n_par)[k], tuple(wg_orders)), c.state)
+                        for k in range(n_par)], -1)
+        gaps = np.where(c.valid[..., None], gaps, lin)
+    return gaps, c.state
+
+
+def _stacked(base: ToothSet, gaps) -> ToothSet:
+    """Tooth set of ``n_asm`` assemblies stacked row-wise: rows = assembly x position."""
+    n_asm = gaps.shape[0]
+
+    def rep(a):
+        return np.broadcast_to(a, (n_asm,) + a.shape).reshape((-1,) + a.shape[1:])
+
+    g = gaps.reshape((-1, gaps.shape[-1]))
+    arm = rep(base.arm)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        e = np.where(arm != 0, g / np.where(arm != 0, arm, 1.0), 0.0)
+    return ToothSet(rep(base.wg_angle), base.teeth, arm, rep(base.arm_wg), rep(base.rho), g, rep(base.compliance),
+                    base.exponent, rep(base.radius_wg), rep(base.radius_ring), e)
+
+
+def load_monte_carlo(design, spec, *, samples: int, seed: int = 0, load: LoadSpec | None = None, model: str = "linear",
+                     positions: int = DEFAULT_POSITIONS, spec_lost_motion_arcmin: float | None = None,
+                     progress=None) -> LoadToleranceResult:
+    """Monte Carlo of the loaded drive's datasheet figures over built assemblies.
+
+    Parameters
+    ----------
+    design : Design
+    spec : ToleranceSpec
+        Tolerances (``swingdrive.analysis.tolerance.tolerances_from_table``).
+    samples : int
+        Assemblies.
+    seed : int
+        Seed of the draws (the same assemblies as :func:`swingdrive.analysis.tolerance.monte_carlo`).
+    load : LoadSpec, optional
+        Contact law, materials, load torque; rated torque ``load.rated_torque`` or the error-free
+        drive's torque capacity.
+    model : {"linear", "paper"}
+        First-order model of the per-tooth gaps.
+    positions : int
+        WG positions (:func:`swingdrive.load.datasheet_positions`).
+    spec_lost_motion_arcmin : float, optional
+        Lost-motion budget [arcmin]: the yield is the fraction of assemblies within it.
+    progress : callable, optional
+        Called with the number of assemblies done.
+    """
+    from swingdrive.analysis.tolerance import BLOCK, draw_assemblies
+
+    if model not in ("linear", "paper"):
+        raise ConfigError(f"model={model!r}: the loaded Monte Carlo takes a first-order gap model, linear or paper")
+    if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 1:
+        raise ConfigError(f"samples={samples!r}: must be a positive integer")
+    if spec_lost_motion_arcmin is not None and not (np.isfinite(spec_lost_motion_arcmin) and spec_lost_motion_arcmin > 0):
+        raise ConfigError(f"--spec-lost-motion-arcmin={spec_lost_motion_arcmin!r}: must be a positive number [arcmin]")
+    load = LoadSpec() if load is None else load
+    phi = datasheet_positions(design, positions)
+    gaps_tensor, state = gap_tensor(design, phi, model, spec.wg_orders)
+    base = tooth_set_from_te(design, load, state)
+    t_r = float(load.rated_torque) if load.rated_torque is not None else torque_capacity(design, load, wg_angle=phi)
+    t_load = float(load.torque)
+    w, te0 = tangent_weights(base, load, t_load)  # linearisation of the loaded TE
+    with np.errstate(invalid="ignore", divide="ignore"):
+        per_arm = np.where(base.arm != 0, w / np.where(base.arm != 0, base.arm, 1.0), 0.0)
+    te_coeffs = np.einsum("pt,ptk->pk", per_arm, gaps_tensor)  # (n_pos, K) [rad/mm]
+    loaded0 = solve_tooth_set(base, load, [t_load]).loaded[:, 0, :]  # error-free loaded set (n_pos, n_t)
+    scale = spec.scale()
+    n_pos, n_t = base.arm.shape
+    per_chunk = max(BLOCK, (CHUNK_ROWS // n_pos) // BLOCK * BLOCK)
+    out = {k: np.zeros(samples) for k in ("lm", "bl", "pre", "p2p", "mean")}
+    resolved = np.zeros(samples, dtype=bool)
+    torques = np.array([-0.03 * t_r, 0.03 * t_r, 0.0])
+    for start in range(0, samples, per_chunk):
+        stop = min(samples, start + per_chunk)
+        z = draw_assemblies(spec, seed, start, stop) * scale  # (n, K) [mm]
+        n = stop - start
+        g = np.einsum("ptk,nk->npt", gaps_tensor, z)  # (n, n_pos, n_t) [mm]
+        ts = _stacked(base, g)
+        sol = solve_tooth_set(ts, load, torques)
+        dt = sol.mesh_dtheta.reshape(n, n_pos, 3)
+        out["lm"][start:stop] = ((dt[..., 0] - dt[..., 1]) / RAD_PER_ARCMIN).max(1)
+        lo, hi = zero_torque_interval(ts)
+        out["bl"][start:stop] = (np.maximum(hi - lo, 0.0) / RAD_PER_ARCMIN).reshape(n, n_pos).max(1)
+        free = (hi - lo).reshape(n, n_pos) > 0
+        pre = sol.force_ring[:, 2, :].max(-1).reshape(n, n_pos)
+        out["pre"][start:stop] = np.where(free, 0.0, pre).max(1)
+        # loaded TE: linearised, then exact where the linearised state loads another set of teeth
+        te_lin = z @ te_coeffs.T  # (n, n_pos) [rad], the part the errors add
+        s_lin = g - base.arm[None] * (te0[None, :] + te_lin)[..., None]
+        flip = (s_lin > 0) != loaded0[None]
+        # a tooth that changes side matters only if the force its approach stands for moves a
+        # noticeable part of the torque (teeth at a dwell flip on nanometres and carry nothing)
+        force = (np.abs(s_lin) / base.compliance[None]) ** (1.0 / base.exponent)
+        changed = (flip & (np.abs(base.arm)[None] * force > RESOLVE_REL * 1000.0 * max(abs(t_load), 1e-9))).any(axis=(1, 2))
+        te = te_lin.copy()
+        if changed.any():
+            idx = np.flatnonzero(changed)
+            exact = solve_tooth_set(_stacked(base, g[idx]), load, [t_load]).mesh_dtheta[:, 0].reshape(len(idx), n_pos)
+            te[idx] = exact - te0[None, :]
+        resolved[start:stop] = changed
+        out["p2p"][start:stop] = np.ptp(te, axis=1) / RAD_PER_ARCSEC
+        out["mean"][start:stop] = te.mean(axis=1) / RAD_PER_ARCSEC
+        if progress:
+            progress(stop)
+    return LoadToleranceResult(samples, seed, model, t_load, t_r, positions, out["lm"], out["bl"], out["pre"],
+                               out["p2p"], out["mean"], resolved, spec_lost_motion_arcmin,
+                               {"error_free_lost_motion_arcmin": float(
+                                   ((lambda d: (d[:, 0] - d[:, 1]).max())(solve_tooth_set(base, load, torques[:2]).mesh_dtheta))
+                                   / RAD_PER_ARCMIN)})

@@ -1,0 +1,71 @@
+"""Tolerances of the loaded drive (issue 9, item 4): per-assembly datasheet figures of built drives."""
+
+import json
+
+import numpy as np
+import pytest
+
+from swingdrive.analysis.load_tolerance import load_monte_carlo
+from swingdrive.analysis.tolerance import draw_assemblies, tolerances_from_table
+from swingdrive.cli.main import main
+from swingdrive.design import Design
+from swingdrive.load import LoadSpec, datasheet, datasheet_positions, solve_load
+from swingdrive.load.solver import RAD_PER_ARCSEC
+from swingdrive.te.errors import ErrorSet
+
+D = Design()
+POS = 12
+SPEC = tolerances_from_table({"rod_length": {"tolerance": 0.004}, "ring_profile": {"tolerance": 0.004},
+                              "wg_eccentricity": {"tolerance": 0.004}}, D)
+
+
+def _assembly(spec, seed, i):
+    z = draw_assemblies(spec, seed, 0, 256)[i] * spec.scale()
+    return ErrorSet.from_vector(D, z, spec.wg_orders)
+
+
+def test_each_assembly_has_the_datasheet_figures_of_its_own_drive():
+    load = LoadSpec(rated_torque=100.0)
+    r = load_monte_carlo(D, SPEC, samples=40, seed=3, load=load, positions=POS, spec_lost_motion_arcmin=1.0)
+    phi = datasheet_positions(D, POS)
+    for i in (0, 17, 39):
+        e = _assembly(SPEC, 3, i)
+        ds = datasheet(D, load, e, "linear", wg_angle=phi, n_torque=5, te_wg_angle=phi)
+        # the same equilibrium from the same first-order gaps: agreement to the solver's tolerance
+        assert r.lost_motion_arcmin[i] == pytest.approx(ds.lost_motion_arcmin, rel=1e-7, abs=1e-9)
+        assert r.backlash_arcmin[i] == pytest.approx(ds.backlash_arcmin, rel=1e-7, abs=1e-9)
+        assert r.preload_N[i] == pytest.approx(ds.preload_N, rel=1e-7, abs=1e-6)
+        if r.resolved[i]:  # solved exactly: the error part of the loaded TE of that drive
+            zero = solve_load(D, load, phi, [load.torque]).dtheta[:, 0]
+            exact = (solve_load(D, load, phi, [load.torque], e, "linear").dtheta[:, 0] - zero) / RAD_PER_ARCSEC
+            assert r.loaded_te_p2p_arcsec[i] == pytest.approx(np.ptp(exact), rel=1e-7, abs=1e-9)
+    assert r.lost_motion_yield == pytest.approx(np.mean(r.lost_motion_arcmin <= 1.0))
+
+
+def test_loaded_set_changes_are_detected_and_tiny_tolerances_need_no_exact_solve():
+    tiny = tolerances_from_table({"rod_length": {"tolerance": 1e-6}, "ring_profile": {"tolerance": 1e-6}}, D)
+    r = load_monte_carlo(D, tiny, samples=64, seed=1, positions=POS)
+    assert r.exact_resolves == 0  # 1 nm errors against ~1 um contact deflections: no tooth changes side
+    # ... and then the linearised loaded TE is the drive's to second order (1e-3 of the figure)
+    e = _assembly(tiny, 1, 5)
+    phi = datasheet_positions(D, POS)
+    zero = solve_load(D, LoadSpec(), phi, [20.0]).dtheta[:, 0]
+    exact = (solve_load(D, LoadSpec(), phi, [20.0], e, "linear").dtheta[:, 0] - zero) / RAD_PER_ARCSEC
+    assert r.loaded_te_p2p_arcsec[5] == pytest.approx(np.ptp(exact), rel=1e-3)
+    big = load_monte_carlo(D, SPEC, samples=16, seed=1, positions=POS)
+    assert big.exact_resolves > 0  # 4 um tolerances open contacts at 20 N·m (docs/load.md)
+
+
+def test_cli_tolerance_reports_lost_motion_yield(capsys, tmp_path):
+    cfg = tmp_path / "d.toml"
+    cfg.write_text("[tolerances]\nrod_length = {tolerance = 0.003}\n[load]\nrated_torque = 100\n")
+    rc = main(["tolerance", str(cfg), "--samples", "256", "--seed", "2", "--step-deg", "6", "--spec-lost-motion-arcmin",
+               "0.5", "--json"])
+    assert rc == 0
+    out = json.loads(capsys.readouterr().out)
+    lo = out["loaded"]
+    assert lo["samples"] == 256 and 0.0 <= lo["lost_motion_yield"] <= 1.0 and lo["rated_torque_Nm"] == 100.0
+    assert lo["lost_motion_arcmin"]["p50"] <= lo["lost_motion_arcmin"]["p99"]
+    assert "exact_resolves" in lo
+    rc = main(["tolerance", str(cfg), "--samples", "256", "--step-deg", "6", "--loaded"])
+    assert rc == 0 and "lost motion [arcmin]" in capsys.readouterr().out
