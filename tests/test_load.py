@@ -278,3 +278,17 @@ def test_ring_eccentricity_cancellation_needs_load():
     arcsec = np.radians(1 / 3600)
     assert 10 * arcsec < light < 0.1 * single  # measured 28.7" against 682" for one tooth
     assert heavy < 0.25 * light  # measured 4.0"
+
+
+def test_unmasked_linear_coefficients_times_arm_are_the_linear_gap():
+    """The gap tensor of the Monte Carlo (coefficients without the dwell mask, times OT) is linear_gap."""
+    from swingdrive.te.first_order import first_order_coefficients
+
+    rng = np.random.default_rng(4)
+    vec = rng.normal(0, 0.003, size=len(ErrorSet.zero(D).to_vector((2,))))
+    e = ErrorSet.from_vector(D, vec, (2,))
+    c = first_order_coefficients(D, PHI, None, "linear", mask=False)
+    gap = (c.state.OT[..., None] * c.matrix(D, (2,))) @ vec
+    # the same algebra (round-off only); exactly at a dwell (OT = 0) the tensor gives 0: no torque there
+    ok = np.abs(c.state.OT) > 1e-9
+    np.testing.assert_allclose(np.where(ok, gap, 0.0), np.where(ok, linear_gap(D, e, c.state), 0.0), atol=1e-15)

@@ -33,7 +33,6 @@ from swingdrive.load.solver import (
     RAD_PER_ARCMIN,
     RAD_PER_ARCSEC,
     ToothSet,
-    linear_gap,
     solve_tooth_set,
     tangent_weights,
     tooth_set_from_te,
@@ -101,17 +100,15 @@ class LoadToleranceResult:
 
 def gap_tensor(design, wg_angle, model: str = "linear", wg_orders=()):
     """Gap influence ``G`` [mm/mm] ``(n_phi, n_teeth, n_params)``: ``g = G @ params``, and the ideal state."""
-    from swingdrive.te.errors import ErrorSet
     from swingdrive.te.first_order import first_order_coefficients
 
-    c = first_order_coefficients(design, wg_angle, None, model)
+    c = first_order_coefficients(design, wg_angle, None, model, mask=model != "linear")
     per = c.matrix(design, tuple(wg_orders))
     arm = design.direction * c.state.OT
     gaps = arm[..., None] * per
-    if not c.valid.all():
-        n_par = per.shape[-1]
-        lin = np.stack([linear_gap(design, ErrorSet.from_vector(design, np.eye(n_par)[k], tuple(wg_orders)), c.state)
-                        for k in range(n_par)], -1)
+    if model != "linear" and not c.valid.all():  # masked (dwell) teeth: the linear gap, finite where the TE is not
+        lin = arm[..., None] * first_order_coefficients(design, wg_angle, None, "linear", mask=False).matrix(
+            design, tuple(wg_orders))
         gaps = np.where(c.valid[..., None], gaps, lin)
     return gaps, c.state
 

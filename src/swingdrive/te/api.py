@@ -205,14 +205,15 @@ def influence_matrix(design, wg_angle=None, *, model: str = "linear", combine: s
     _check_choice("combine", combine, ("single", "loaded"))
     phi = ring_revolution(design, step_deg) if wg_angle is None else np.atleast_1d(np.asarray(wg_angle, dtype=float))
     teeth = _teeth_for(design, combine, tooth)
-    c = first_order_coefficients(design, phi, teeth, model)
+    # loaded with the linear model needs only the unmasked coefficients (the gaps below)
+    c = first_order_coefficients(design, phi, teeth, model, mask=not (combine == "loaded" and model == "linear"))
     per = c.matrix(design, tuple(wg_orders))  # (n_phi, n_teeth, n_params)
     if combine == "single":
         coeffs, valid = per[:, 0, :], c.valid[:, 0]
         offset, torque = None, None
     else:
         from swingdrive.load import LoadSpec
-        from swingdrive.load.solver import linear_gap, tangent_weights, tooth_set_from_te
+        from swingdrive.load.solver import tangent_weights, tooth_set_from_te
 
         load = LoadSpec() if load is None else load
         torque = float(load.torque)
@@ -222,10 +223,9 @@ def influence_matrix(design, wg_angle=None, *, model: str = "linear", combine: s
         # the linear gap of each unit error where it masks the tooth
         arm = ts.arm
         gaps = arm[..., None] * per
-        if not c.valid.all():
-            n_par = per.shape[-1]
-            lin = np.stack([linear_gap(design, ErrorSet.from_vector(design, np.eye(n_par)[k], wg_orders), c.state)
-                            for k in range(n_par)], -1)
+        if model != "linear" and not c.valid.all():
+            lin = arm[..., None] * first_order_coefficients(design, phi, teeth, "linear", mask=False).matrix(
+                design, tuple(wg_orders))
             gaps = np.where(c.valid[..., None], gaps, lin)
         with np.errstate(invalid="ignore", divide="ignore"):
             per_arm = np.where(arm != 0, w / np.where(arm != 0, arm, 1.0), 0.0)

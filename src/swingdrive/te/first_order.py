@@ -134,7 +134,7 @@ class Coefficients:
         return out * self.valid[..., None]
 
 
-def first_order_coefficients(design, wg_angle, teeth=None, model: str = "linear") -> Coefficients:
+def first_order_coefficients(design, wg_angle, teeth=None, model: str = "linear", mask: bool = True) -> Coefficients:
     """Influence coefficients of every component error on each tooth's TE.
 
     Parameters
@@ -145,6 +145,10 @@ def first_order_coefficients(design, wg_angle, teeth=None, model: str = "linear"
     teeth : array_like of int, optional
         Teeth to evaluate (default all).
     model : {"linear", "paper"}
+    mask : bool
+        Apply the dwell mask (default). ``False`` keeps every point with a non-zero ``OT`` (the
+        coefficients grow like ``1/OT`` there; times ``OT`` they give the finite gap of the loaded
+        drive, :mod:`swingdrive.load.solver`).
 
     Returns
     -------
@@ -156,7 +160,7 @@ def first_order_coefficients(design, wg_angle, teeth=None, model: str = "linear"
     s = design.direction
     phi = st.wg_angle[:, None]
     eta = phi / design.signed_ratio  # nominal ring angle [rad]
-    valid = valid_mask(design, st)
+    valid = valid_mask(design, st) if mask else np.abs(st.OT) > 1e-9
     with np.errstate(divide="ignore", invalid="ignore"):
         if model == "linear":
             a = np.where(valid, st.O2V / (st.OT * st.O2U), 0.0)  # WG-side errors: dbeta / i_K per mm
