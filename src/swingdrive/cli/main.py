@@ -22,6 +22,7 @@ COMMAND_MODULES = (
     "swingdrive.cli.rig_cmds",
     "swingdrive.cli.report_cmds",
     "swingdrive.cli.datasheet_cmds",
+    "swingdrive.cli.load_cmds",
 )
 
 
