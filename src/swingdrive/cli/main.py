@@ -21,6 +21,7 @@ COMMAND_MODULES = (
     "swingdrive.cli.tolerance_cmds",
     "swingdrive.cli.rig_cmds",
     "swingdrive.cli.report_cmds",
+    "swingdrive.cli.explore_cmds",
 )
 
 

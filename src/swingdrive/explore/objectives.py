@@ -94,18 +94,20 @@ def uses_load(requirement, objectives) -> bool:
                                  or requirement.lost_motion_budget_arcmin is not None)
 
 
-def parse_objectives(text_or_list, where: str = "--objectives") -> tuple:
-    """Objective names from ``"a,b,c"`` or a list; 1 to 3 distinct registered names."""
+def parse_objectives(text_or_list, where: str = "--objectives", minimum: int = 1, maximum: int = 3) -> tuple:
+    """Objective names from ``"a,b,c"`` or a list; ``minimum`` to ``maximum`` distinct registered names."""
     names = [s.strip() for s in text_or_list.split(",") if s.strip()] if isinstance(text_or_list, str) else list(text_or_list)
     if not names:
-        raise ConfigError(f"{where}={text_or_list!r}: give one to three of {', '.join(OBJECTIVES)}")
+        raise ConfigError(f"{where}={text_or_list!r}: give {minimum} to {maximum} of {', '.join(OBJECTIVES)}")
     for n in names:
         if n not in OBJECTIVES:
             raise ConfigError(f"{where}: unknown objective {n!r}; choose from {', '.join(OBJECTIVES)}")
     if len(set(names)) != len(names):
         raise ConfigError(f"{where}={text_or_list!r}: an objective is given twice")
-    if len(names) > 3:
-        raise ConfigError(f"{where}={text_or_list!r}: at most three objectives (a front of more is not readable)")
+    if len(names) > maximum:
+        raise ConfigError(f"{where}={text_or_list!r}: at most {maximum} (a front of more objectives is not readable)")
+    if len(names) < minimum:
+        raise ConfigError(f"{where}={text_or_list!r}: give at least {minimum} objectives (a front needs a trade-off)")
     if any(OBJECTIVES[n].needs_load for n in names) and not load_available():
         raise ConfigError(f"{where}: {', '.join(n for n in names if OBJECTIVES[n].needs_load)} need the loaded-drive "
                           f"model (swingdrive.load), which is not installed")

@@ -310,7 +310,7 @@ def optimize(requirement: Requirement, objectives=None, *, generations: int = DE
     from swingdrive.explore.objectives import default_objectives, parse_objectives
     from swingdrive.design import Design
 
-    objectives = default_objectives() if objectives is None else parse_objectives(objectives, "objectives")
+    objectives = default_objectives() if objectives is None else parse_objectives(objectives, "objectives", minimum=2)
     for name, value, lo in (("generations", generations, 1), ("population", population, 4), ("max_designs", max_designs, 1)):
         if isinstance(value, bool) or not isinstance(value, int) or value < lo:
             raise ConfigError(f"{name}={value!r}: must be an integer >= {lo}")
@@ -410,7 +410,8 @@ def optimize(requirement: Requirement, objectives=None, *, generations: int = DE
     designs = sorted((feasible[i] for i in keep), key=lambda e: signs[0] * e.objectives[objectives[0]])
     info = {"seed": seed, "generations": generations, "population": population,
             "seconds": time.perf_counter() - t_start, "timings_s": timings, "variables": list(space.names),
-            "constraints": list(cnames), "reference_seeded": ref_ev is not None}
+            "constraints": list(cnames), "reference_seeded": ref_ev is not None,
+            "feasible_objectives": [[ev.objectives[n] for n in objectives] for ev in feasible]}
     return OptimizeResult(tuple(objectives), {n: OBJECTIVES[n].sense for n in objectives}, designs, paper_ev, ref_ev,
                           len(evs), len(feasible), len(front), info, history)
 
