@@ -190,7 +190,7 @@ def requirement_from_dict(data: dict, path: Path | None = None) -> Requirement:
                 raise ConfigError(f"{where}={v:g}: must lie in (0, 1), e.g. 0.99 for 99 % of built drives")
             vals[key] = v
         else:
-            v = require_number(value, where, unit=units.get(key, ""), allow_negative=key == "min_undercut_margin")
+            v = require_number(value, where, unit=units.get(key, ""))
             if key in positive and v <= 0:
                 raise ConfigError(f"{where}={v:g} {units[key]}: must be positive")
             if key == "ratio" and v <= 1:
