@@ -16,6 +16,7 @@ BENCH = Path(__file__).resolve().parents[1] / "benchmarks"
     ("te_bench.py", ["linear:", "exact:", "matmul"]),
     ("tolerance_bench.py", ["fraction_of_matmul_rate:"]),
     ("rig_bench.py", ["analyze", "peak RSS"]),
+    ("explore_bench.py", ["evaluations_per_second:", "share_load:", "share_monte_carlo:"]),
 ])
 def test_benchmark_quick_mode_prints_its_figures(script, figures):
     out = subprocess.run([sys.executable, str(BENCH / script), "--quick"], capture_output=True, text=True, timeout=600)
