@@ -294,3 +294,19 @@ def test_loaded_objectives_front():
     for ev in res.designs[:2]:
         again = evaluate(ev.params, req, names)
         assert again.objectives == ev.objectives
+
+
+@pytest.mark.skipif(not load_available(), reason="needs the loaded-drive model (issue 9)")
+def test_stacked_lost_motion_equals_the_datasheet_per_assembly():
+    """The one-solve lost-motion sample is, assembly by assembly, swingdrive.load.datasheet's lost motion
+    (linear per-tooth model): the stacking is exact, so only round-off may differ (1e-12 arcmin on ~1 arcmin)."""
+    from dataclasses import replace
+
+    from swingdrive.explore import loaded
+
+    req = replace(paper_requirement(), lost_motion_samples=6)
+    for d in (Design(), Design(motion_law="cycloidal", swing_coefficient=0.15)):
+        fast = loaded.lost_motion_sample(d, req)
+        slow = loaded.lost_motion_sample_datasheet(d, req)
+        assert np.max(np.abs(fast - slow)) < 1e-12
+        assert np.all(fast > 0)  # the elastic part alone is positive

@@ -54,7 +54,47 @@ def sample_errors(design, requirement):
 
 
 def lost_motion_sample(design, requirement, spec=None) -> np.ndarray:
-    """Lost motion [arcmin] of each sampled assembly (:func:`sample_errors`)."""
+    """Lost motion [arcmin] of each sampled assembly (:func:`sample_errors`), as
+    :func:`swingdrive.load.datasheet` defines it with the ``linear`` per-tooth model, all assemblies
+    solved in one call.
+
+    The datasheet's lost motion of one assembly is the largest, over the datasheet positions, of
+    ``dtheta(-3 % T_R) - dtheta(+3 % T_R)``. The equilibrium at each WG position is an independent
+    1-D root, and the geometry, compliances and arms do not depend on the errors, only the gaps do
+    (MODEL.md sect. 9: ``g_j = OT_j e_j``, from the first-order model :func:`swingdrive.load.linear_gap`,
+    linear in the errors). So the error-free tooth set is built once, the gaps of all assemblies are
+    stacked along the position axis, and one solve gives every assembly's wind-up at the two torques.
+    A test checks this against :func:`swingdrive.load.datasheet` assembly by assembly.
+    """
+    from dataclasses import replace
+
+    from swingdrive.kinematics import mesh_state
+    from swingdrive.load import datasheet_positions, linear_gap, tooth_set
+    from swingdrive.load.datasheet import LOST_MOTION_FRACTION, RAD_PER_ARCMIN
+    from swingdrive.load.solver import solve_tooth_set
+
+    spec = load_spec(requirement, requirement.reference["face_width"]) if spec is None else spec
+    errors = sample_errors(design, requirement)
+    phi = datasheet_positions(design)
+    ts = tooth_set(design, spec, phi)
+    state = mesh_state(design, phi, ts.teeth)
+    gap = np.concatenate([linear_gap(design, e, state) for e in errors])
+    n = len(errors)
+    arm = np.tile(ts.arm, (n, 1))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        e = np.where(np.abs(arm) > 0.0, gap / np.where(arm != 0.0, arm, 1.0), 0.0)
+    tile = lambda a: np.tile(a, (n, 1))  # noqa: E731
+    stacked = replace(ts, wg_angle=np.tile(phi, n), arm=arm, arm_wg=tile(ts.arm_wg), rho=tile(ts.rho), gap=gap,
+                      compliance=tile(ts.compliance), radius_wg=tile(ts.radius_wg), radius_ring=tile(ts.radius_ring),
+                      kinematic_te=e)
+    t_r = float(spec.rated_torque)
+    d = solve_tooth_set(stacked, spec, [-LOST_MOTION_FRACTION * t_r, LOST_MOTION_FRACTION * t_r]).dtheta
+    lost = (d[:, 0] - d[:, 1]) / RAD_PER_ARCMIN
+    return lost.reshape(n, len(phi)).max(axis=1)
+
+
+def lost_motion_sample_datasheet(design, requirement, spec=None) -> np.ndarray:
+    """:func:`lost_motion_sample` the slow way, one :func:`swingdrive.load.datasheet` per assembly (for tests)."""
     spec = load_spec(requirement, requirement.reference["face_width"]) if spec is None else spec
     return np.array([_datasheet(design, spec, e).lost_motion_arcmin for e in sample_errors(design, requirement)])
 

@@ -166,7 +166,8 @@ def te_p99(design, requirement) -> float:
     return float(np.quantile(res.metric("peak_to_peak"), requirement.yield_) * ARCSEC_PER_RAD)
 
 
-def evaluate(params: dict, requirement, objectives, *, timings: dict | None = None) -> Evaluation:
+def evaluate(params: dict, requirement, objectives, *, timings: dict | None = None,
+             skip_infeasible: bool = False) -> Evaluation:
     """Objectives and margins of one candidate.
 
     Parameters
@@ -178,6 +179,9 @@ def evaluate(params: dict, requirement, objectives, *, timings: dict | None = No
         Names from :data:`OBJECTIVES`.
     timings : dict, optional
         Accumulates seconds per stage (``"kinematic"``, ``"load"``, ``"monte_carlo"``) for the benchmark.
+    skip_infeasible : bool
+        Stop after the kinematic margins if one is already violated (the search: such a candidate is
+        ranked by its violation alone, its objectives are never used); objectives are then empty.
 
     Returns
     -------
@@ -222,11 +226,19 @@ def evaluate(params: dict, requirement, objectives, *, timings: dict | None = No
                       transmission_angle=gamma - requirement.min_transmission_angle,
                       outer_diameter=requirement.max_outer_diameter - od)
     t = lap("kinematic", t0)
+    if skip_infeasible and min(ev.margins.values()) < 0.0:
+        return ev
     if "te_p99" in objectives or requirement.te_budget_arcsec is not None:
         values["te_p99"] = te_p99(design, requirement)
         if requirement.te_budget_arcsec is not None:
             ev.margins["te_budget"] = requirement.te_budget_arcsec - values["te_p99"]
         t = lap("monte_carlo", t)
+    if uses_load(requirement, objectives) and undercut < 0.0:
+        # an undercut (looping) profile has no single contact per roller: the loaded-drive model does not
+        # apply (its relative radius turns negative), so there is nothing to report; the undercut margin
+        # already makes the candidate infeasible
+        lap("kinematic", t)
+        return ev
     if uses_load(requirement, objectives):
         from swingdrive.explore import loaded
 
@@ -237,6 +249,12 @@ def evaluate(params: dict, requirement, objectives, *, timings: dict | None = No
     elif requirement.lost_motion_budget_arcmin is not None:
         raise ConfigError("[requirement].lost_motion_budget_arcmin: needs the loaded-drive model (swingdrive.load), "
                           "which is not installed")
+    bad = [k for k, v in list(values.items()) + list(ev.margins.items()) if not math.isfinite(v) and k != "roller_gap"
+           and k != "rod_roller" and k != "rods_cross"]
+    if bad:  # a model outside its range (never seen on a valid, undercut-free design): not a usable candidate
+        ev.error = f"non-finite {', '.join(bad)}"
+        ev.margins["finite"] = -1.0
+        return ev
     ev.objectives = {n: float(values[n]) for n in objectives}
     return ev
 

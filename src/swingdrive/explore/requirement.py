@@ -70,8 +70,9 @@ DEFAULTS = {
     "yield": 0.99,  # the budgets hold for 99 % of built drives; also the percentile of te_p99/lost_motion_p99
     "te_samples": 2000,  # assemblies per TE Monte Carlo: the p99 of the paper drive's TE is then within
     # about +-3 % (95 % bootstrap interval); a fixed seed makes it a deterministic function of the design
-    "lost_motion_samples": 16,  # assemblies per lost-motion evaluation (each a loaded-drive solve): the
-    # largest of 16 estimates the p94-p99 band; see docs/design.md for its precision
+    "lost_motion_samples": 64,  # assemblies per lost-motion evaluation (one stacked loaded-drive solve, ~45 ms
+    # on the paper drive). Measured on the paper drive over 20 seeds: p99 of 64 = 1.78 +- 0.37 arcmin (std)
+    # against 1.99 arcmin from 4096 assemblies; 128 gives 1.84 +- 0.21 at ~70 ms (docs/design.md)
     "seed": 1,
 }
 REQUIREMENT_KEYS = tuple(DEFAULTS) + ("tooth_pairs",)

@@ -338,10 +338,11 @@ def optimize(requirement: Requirement, objectives=None, *, generations: int = DE
         todo = [p for p in param_list if _key(p) not in archive]
         todo = list({_key(p): p for p in todo}.values())
         if client is not None and todo:
-            futures = client.map(evaluate, todo, requirement=requirement, objectives=objectives, pure=False)
+            futures = client.map(evaluate, todo, requirement=requirement, objectives=objectives, skip_infeasible=True,
+                                 pure=False)
             results = client.gather(futures)
         else:
-            results = [evaluate(p, requirement, objectives, timings=timings) for p in todo]
+            results = [evaluate(p, requirement, objectives, timings=timings, skip_infeasible=True) for p in todo]
         for p, ev in zip(todo, results):
             archive[_key(p)] = ev
             order.append(_key(p))
@@ -360,7 +361,7 @@ def optimize(requirement: Requirement, objectives=None, *, generations: int = DE
                 if ev.objectives:
                     F[i] = signs * np.array([ev.objectives[n] for n in objectives])
                 G[i] = [-ev.margins.get(c, 0.0) for c in cnames]
-            out["F"], out["G"] = F, G / scales
+            out["F"], out["G"] = F, np.nan_to_num(G / scales, nan=1e6, posinf=1e6, neginf=-1e6)
 
     class _Round(Repair):
         def _do(self, problem, X, **kwargs):

@@ -124,8 +124,8 @@ def sweep(base_params: dict, params, metrics, requirement, *, progress: bool = F
                 bar.update(1)
                 continue
             ev = evaluate(p, requirement, metrics)
-            for m in metrics:
-                out[m][idx] = ev.objectives[m]
+            for m in metrics:  # an undercut profile has no loaded-drive figures: nan there
+                out[m][idx] = ev.objectives.get(m, np.nan)
             undercut = ev.margins["undercut"] + requirement.min_undercut_margin
             valid[idx] = undercut >= 0.0
             reasons[idx] = None if valid[idx] else f"undercut (margin {undercut:.3f} mm)"
