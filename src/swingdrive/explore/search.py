@@ -393,9 +393,11 @@ def optimize(requirement: Requirement, objectives=None, *, generations: int = DE
             client.close()
     evs = [archive[k] for k in order]
     feasible = [ev for ev in evs if ev.feasible]
-    ref_ev = archive.get(_key(requirement.reference)) if space.encode(reference) is not None else None
+    ref_ev = archive.get(_key(space.decode(space.encode(reference)))) if space.encode(reference) is not None else None
     paper_params = dict(Design().to_dict(), face_width=requirement.reference.get("face_width"))
-    paper_ev = archive.get(_key(paper_params)) or evaluate(paper_params, requirement, objectives)
+    paper_ev = archive.get(_key(paper_params))
+    if paper_ev is None or not paper_ev.objectives:  # not evaluated, or skipped as infeasible: evaluate in full
+        paper_ev = evaluate(paper_params, requirement, objectives)
     if not feasible:
         raise InfeasibleRequirement(infeasibility_message(evs, requirement))
     F = np.array([signs * np.array([ev.objectives[n] for n in objectives]) for ev in feasible])
