@@ -30,7 +30,11 @@ def main(argv=None) -> int:
     from swingdrive.design import Design
     from swingdrive.explore.objectives import default_objectives, parse_objectives
     from swingdrive.explore.requirement import paper_requirement
-    from swingdrive.explore.search import DEFAULT_GENERATIONS, DEFAULT_POPULATION, optimize
+    from swingdrive.explore.search import (
+        DEFAULT_GENERATIONS,
+        DEFAULT_POPULATION,
+        optimize,
+    )
     from swingdrive.kinematics import design_summary
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])

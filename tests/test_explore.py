@@ -27,7 +27,12 @@ from swingdrive.config import load_config
 from swingdrive.design import Design
 from swingdrive.exceptions import ConfigError, DesignError
 from swingdrive.explore import rules
-from swingdrive.explore.objectives import OBJECTIVES, evaluate, evaluate_design, load_available
+from swingdrive.explore.objectives import (
+    OBJECTIVES,
+    evaluate,
+    evaluate_design,
+    load_available,
+)
 from swingdrive.explore.requirement import paper_requirement, requirement_from_dict
 from swingdrive.explore.search import InfeasibleRequirement, non_dominated, optimize
 
@@ -310,3 +315,14 @@ def test_stacked_lost_motion_equals_the_datasheet_per_assembly():
         slow = loaded.lost_motion_sample_datasheet(d, req)
         assert np.max(np.abs(fast - slow)) < 1e-12
         assert np.all(fast > 0)  # the elastic part alone is positive
+
+
+def test_dask_scheduler_gives_the_same_front(small_front):
+    """Evaluations on a Dask LocalCluster: the same front as in-process for the same seed."""
+    distributed = pytest.importorskip("distributed")
+    req, res = small_front
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False, dashboard_address=None) as cl:
+        with distributed.Client(cl) as client:
+            again = optimize(req, KIN, generations=4, population=12, seed=5, scheduler=client)
+    assert [ev.params for ev in again.designs] == [ev.params for ev in res.designs]
+    assert [ev.objectives for ev in again.designs] == [ev.objectives for ev in res.designs]

@@ -5,7 +5,13 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from swingdrive.cli.common import add_config_argument, bounded_number, plot_path, print_json, print_table
+from swingdrive.cli.common import (
+    add_config_argument,
+    bounded_number,
+    plot_path,
+    print_json,
+    print_table,
+)
 from swingdrive.exceptions import ConfigError
 
 
@@ -19,7 +25,12 @@ def _fmt(v):
 
 def cmd_optimize(args) -> int:
     from swingdrive.explore.objectives import default_objectives, parse_objectives
-    from swingdrive.explore.output import planned_paths, check_targets, result_json, write_front
+    from swingdrive.explore.output import (
+        check_targets,
+        planned_paths,
+        result_json,
+        write_front,
+    )
     from swingdrive.explore.requirement import load_requirement
     from swingdrive.explore.search import optimize
 
@@ -58,7 +69,11 @@ def cmd_optimize(args) -> int:
 def cmd_sweep(args) -> int:
     from swingdrive.config import load_config
     from swingdrive.explore.objectives import parse_objectives
-    from swingdrive.explore.requirement import PAPER_FACE_WIDTH_MM, load_requirement, requirement_from_dict
+    from swingdrive.explore.requirement import (
+        PAPER_FACE_WIDTH_MM,
+        load_requirement,
+        requirement_from_dict,
+    )
     from swingdrive.explore.sweep import parse_param, sweep
 
     plot = plot_path(args.plot)
@@ -98,7 +113,11 @@ def cmd_sweep(args) -> int:
 
 
 def register(subparsers) -> None:
-    from swingdrive.explore.search import DEFAULT_GENERATIONS, DEFAULT_MAX_DESIGNS, DEFAULT_POPULATION
+    from swingdrive.explore.search import (
+        DEFAULT_GENERATIONS,
+        DEFAULT_MAX_DESIGNS,
+        DEFAULT_POPULATION,
+    )
 
     p = subparsers.add_parser("optimize", help="search a requirement's design space for the Pareto front (NSGA-II)")
     p.add_argument("requirement", nargs="?", default=None,

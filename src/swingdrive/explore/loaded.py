@@ -83,7 +83,7 @@ def lost_motion_sample(design, requirement, spec=None) -> np.ndarray:
     arm = np.tile(ts.arm, (n, 1))
     with np.errstate(divide="ignore", invalid="ignore"):
         e = np.where(np.abs(arm) > 0.0, gap / np.where(arm != 0.0, arm, 1.0), 0.0)
-    tile = lambda a: np.tile(a, (n, 1))  # noqa: E731
+    tile = lambda a: np.tile(a, (n, 1))
     stacked = replace(ts, wg_angle=np.tile(phi, n), arm=arm, arm_wg=tile(ts.arm_wg), rho=tile(ts.rho), gap=gap,
                       compliance=tile(ts.compliance), radius_wg=tile(ts.radius_wg), radius_ring=tile(ts.radius_ring),
                       kinematic_te=e)

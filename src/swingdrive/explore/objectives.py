@@ -77,7 +77,7 @@ LOADED_DEFAULT = ("outer_diameter", "torque_capacity", "lost_motion_p99")
 def load_available() -> bool:
     """The loaded-drive model (issue 9, :mod:`swingdrive.load`) is part of this installation."""
     try:
-        import swingdrive.load as load  # noqa: F401
+        from swingdrive import load
     except ImportError:
         return False
     return all(hasattr(load, n) for n in ("LoadSpec", "torque_capacity", "datasheet"))

@@ -31,7 +31,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from swingdrive.exceptions import ConfigError
-from swingdrive.explore.objectives import MARGIN_SCALES, OBJECTIVES, Evaluation, evaluate
+from swingdrive.explore.objectives import (
+    MARGIN_SCALES,
+    OBJECTIVES,
+    Evaluation,
+    evaluate,
+)
 from swingdrive.explore.requirement import REAL_VARIABLES, Requirement
 
 DEFAULT_POPULATION = 40  # candidates per generation: 13 per objective, enough to spread a 3-objective front
@@ -59,7 +64,7 @@ class Space:
     requirement: Requirement
 
     @classmethod
-    def of(cls, req: Requirement, objectives=()) -> "Space":
+    def of(cls, req: Requirement, objectives=()) -> Space:
         """The free variables; ``face_width`` only when the loaded drive is evaluated (else it changes nothing
         and stays at the reference's value)."""
         from swingdrive.explore.objectives import uses_load
@@ -307,8 +312,8 @@ def optimize(requirement: Requirement, objectives=None, *, generations: int = DE
     from pymoo.optimize import minimize
     from tqdm import tqdm
 
-    from swingdrive.explore.objectives import default_objectives, parse_objectives
     from swingdrive.design import Design
+    from swingdrive.explore.objectives import default_objectives, parse_objectives
 
     objectives = default_objectives() if objectives is None else parse_objectives(objectives, "objectives", minimum=2)
     for name, value, lo in (("generations", generations, 1), ("population", population, 4), ("max_designs", max_designs, 1)):
@@ -414,7 +419,14 @@ def optimize(requirement: Requirement, objectives=None, *, generations: int = DE
     info = {"seed": seed, "generations": generations, "population": population,
             "seconds": time.perf_counter() - t_start, "timings_s": timings, "variables": list(space.names),
             "constraints": list(cnames), "reference_seeded": ref_ev is not None,
-            "feasible_objectives": [[ev.objectives[n] for n in objectives] for ev in feasible]}
+            "feasible_objectives": [[ev.objectives[n] for n in objectives] for ev in feasible],
+            "limits": {k: v for k, v in (("outer_diameter", requirement.max_outer_diameter),
+                                         ("min_transmission_angle", requirement.min_transmission_angle),
+                                         ("undercut_margin", requirement.min_undercut_margin),
+                                         ("torque_capacity", requirement.rated_torque),
+                                         ("te_p99", requirement.te_budget_arcsec),
+                                         ("lost_motion_p99", requirement.lost_motion_budget_arcmin))
+                       if v is not None and k in objectives}}
     return OptimizeResult(tuple(objectives), {n: OBJECTIVES[n].sense for n in objectives}, designs, paper_ev, ref_ev,
                           len(evs), len(feasible), len(front), info, history)
 
