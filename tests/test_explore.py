@@ -326,3 +326,12 @@ def test_dask_scheduler_gives_the_same_front(small_front):
             again = optimize(req, KIN, generations=4, population=12, seed=5, scheduler=client)
     assert [ev.params for ev in again.designs] == [ev.params for ev in res.designs]
     assert [ev.objectives for ev in again.designs] == [ev.objectives for ev in res.designs]
+
+
+def test_a_requirement_the_paper_drive_cannot_meet(capsys, tmp_path):
+    """Ratio 8: the paper's drive (ratio 6) is outside the space; it is not seeded, is reported
+    infeasible through its tooth counts, and every front design has ratio 8."""
+    req = requirement_from_dict({"requirement": {"ratio": 8.0}})
+    res = optimize(req, KIN, generations=3, population=10, seed=1)
+    assert not res.info["reference_seeded"] and not res.paper.feasible and res.paper.margins["ratio"] < 0
+    assert all(ev.params["ring_teeth"] == 8 * ev.params["waves"] for ev in res.designs)

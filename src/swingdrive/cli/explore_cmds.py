@@ -56,8 +56,12 @@ def cmd_optimize(args) -> int:
             for p, ev in zip(paths["configs"], res.designs)]
     if res.paper.objectives:
         rows.append(["paper's drive" + ("" if res.paper.feasible else " (infeasible)")]
-                    + [_fmt(res.paper.objectives[n]) for n in names] + [12, 2, "harmonic", "0.18", "6"])
-    units = {n: __import__("swingdrive.explore.objectives", fromlist=["OBJECTIVES"]).OBJECTIVES[n] for n in names}
+                    + [_fmt(res.paper.objectives[n]) for n in names]
+                    + [res.paper.params[k] for k in ("ring_teeth", "waves", "motion_law")]
+                    + [_fmt(res.paper.params[k]) for k in ("swing_coefficient", "roller_radius")])
+    from swingdrive.explore.objectives import OBJECTIVES
+
+    units = {n: OBJECTIVES[n] for n in names}
     print_table(rows, headers=["design"] + [f"{n} [{units[n].unit}, {units[n].sense}]" for n in names]
                 + ["Zk", "Zh", "law", "A [rad]", "r [mm]"])
     print(f"{len(res.designs)} non-dominated designs (front of {res.front_size}) from {res.evaluations} evaluated "

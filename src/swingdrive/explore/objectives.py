@@ -200,8 +200,11 @@ def evaluate(params: dict, requirement, objectives, *, timings: dict | None = No
         return now
 
     ev = Evaluation(dict(params))
-    ev.margins = rules.geometric_margins(params)
-    if min(ev.margins.values()) <= 0.0:
+    geometric = rules.geometric_margins(params)
+    # the required tooth counts (the search only builds these; a design given from outside may not have them)
+    ev.margins["ratio"] = 0.0 if (int(params["ring_teeth"]), int(params["waves"])) in requirement.tooth_pairs else -1.0
+    ev.margins.update(geometric)
+    if min(geometric.values()) <= 0.0:
         ev.error = "breaks a rule of Design validation"
         lap("kinematic", t0)
         return ev

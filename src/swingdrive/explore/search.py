@@ -44,7 +44,7 @@ DEFAULT_GENERATIONS = 30  # the paper requirement's front stops moving after ~20
 DEFAULT_MAX_DESIGNS = 40  # designs written out at most: a front larger than this is thinned evenly
 INIT_TRIES = 200  # random draws per initial candidate to meet the cheap fit/swing rules (else kept as drawn)
 
-GEOMETRIC = ("fit_inner", "fit_outer", "swing", "roller_gap", "rod_roller", "rods_cross", "rod_wg")
+GEOMETRIC = ("ratio", "fit_inner", "fit_outer", "swing", "roller_gap", "rod_roller", "rods_cross", "rod_wg")
 DESIGNER = ("design_validation", "coverage_forward", "coverage_reverse", "undercut", "transmission_angle",
             "outer_diameter")
 
@@ -248,6 +248,8 @@ def _describe(name, req, best) -> str:
         "torque": f"torque capacity >= rated_torque = {req.rated_torque:g} N·m "
                   f"(best found: {req.rated_torque + best:.1f} N·m)",
     }
+    if name == "ratio":
+        return f"tooth counts (ring_teeth, waves) in {list(req.tooth_pairs)}"
     return limit.get(name, f"design rule {name} (best margin found: {best:.3g})")
 
 
