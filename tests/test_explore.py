@@ -335,3 +335,20 @@ def test_a_requirement_the_paper_drive_cannot_meet(capsys, tmp_path):
     res = optimize(req, KIN, generations=3, population=10, seed=1)
     assert not res.info["reference_seeded"] and not res.paper.feasible and res.paper.margins["ratio"] < 0
     assert all(ev.params["ring_teeth"] == 8 * ev.params["waves"] for ev in res.designs)
+
+
+@pytest.mark.skipif(not load_available(), reason="needs the loaded-drive model (issue 9)")
+def test_sweep_uses_the_config_load_table(tmp_path, capsys):
+    """A sweep of a config with [load] face_width = 14 mm reports the library's torque capacity of that
+    loaded drive at each grid point (same model, same positions: equal to round-off)."""
+    from swingdrive.load import load_spec_from_table, torque_capacity
+
+    cfg = tmp_path / "c.toml"
+    cfg.write_text("[design]\nswing_coefficient = 0.15\n[load]\nface_width = 14.0\nallowable_pressure = 1400.0\n")
+    code, text, err = run(capsys, "sweep", cfg, "--param", "rod_length=11:13:3", "--metric", "torque_capacity",
+                          "--json", "--quiet")
+    assert code == 0, err
+    doc = json.loads(text)
+    spec = load_spec_from_table({"face_width": 14.0, "allowable_pressure": 1400.0, "rated_torque": 20.0})
+    for l, cap in zip(doc["params"][0]["values"], doc["metrics"]["torque_capacity"]["values"]):
+        assert cap == pytest.approx(torque_capacity(Design(swing_coefficient=0.15, rod_length=l), spec), rel=1e-9)
