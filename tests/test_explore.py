@@ -74,6 +74,7 @@ def test_paper_drive_is_feasible_for_the_paper_requirement():
     ({"bounds": {"face_width": [5.0, 30.0]}}, r"face_width=\[5.0, 30.0\]: hi exceeds \[requirement\].max_face_width"),
     ({"reference": {"roller_radius": 30.0}}, r"\[reference\]: not a valid design \(roller_radius=30 mm"),
     ({"bounds": {"ring_teeth": [6.5, 20]}}, r"tooth counts must be integers"),
+    ({"load": {"face_width": 12.0}}, r"\[load\].face_width: set it in \[requirement\] or \[bounds\]"),
 ])
 def test_bad_requirement_names_key_value_rule(data, match):
     with pytest.raises(ConfigError, match=match):

@@ -156,5 +156,5 @@ def result_json(result, paths: dict | None = None) -> dict:
         "evaluations": result.evaluations, "feasible_evaluations": result.archive_feasible,
         "front_size": result.front_size, "csv": str(paths["csv"]) if paths else None,
         "plot": str(paths["plot"]) if paths and paths.get("plot") else None,
-        "info": {k: v for k, v in result.info.items()},
+        "info": {k: v for k, v in result.info.items() if k != "feasible_objectives"},
     }

@@ -256,6 +256,13 @@ def requirement_from_dict(data: dict, path: Path | None = None) -> Requirement:
     for key in ("face_width", "rated_torque", "allowable_pressure"):
         if key in load:
             raise ConfigError(f"[load].{key}: set it in [requirement] or [bounds] of a requirement file, not in [load]")
+    if load:
+        try:
+            from swingdrive.load import load_spec_from_table
+        except ImportError:
+            raise ConfigError("[load]: needs the loaded-drive model (swingdrive.load), which is not installed") from None
+        load_spec_from_table(dict(load, face_width=ref["face_width"], rated_torque=vals["rated_torque"],
+                                  allowable_pressure=vals["allowable_pressure"]))
     return Requirement(
         tooth_pairs=pairs, ring_rotation=vals["ring_rotation"], rated_torque=vals["rated_torque"],
         max_outer_diameter=vals["max_outer_diameter"], max_face_width=vals["max_face_width"],
