@@ -51,11 +51,14 @@ def plot_pareto(result, path=None, ax=None):
         py = paper.objectives[names[1]] if len(names) > 1 else 0.0
         ax.scatter([paper.objectives[names[0]]], [py], marker="*", s=260, c="red", edgecolors="k", zorder=5,
                    label="paper's drive (Wei 2020)" + ("" if paper.feasible else ", infeasible here"))
+    from swingdrive.explore.objectives import OBJECTIVES
+
     limits = result.info.get("limits", {})
+    tag = lambda n: f"required {n.replace('_', ' ')} {limits[n]:g} {OBJECTIVES[n].unit}"  # noqa: E731
     if names[0] in limits:
-        ax.axvline(limits[names[0]], color="0.3", ls="--", lw=1, label=f"requirement limit {limits[names[0]]:g}")
+        ax.axvline(limits[names[0]], color="0.3", ls="--", lw=1, label=tag(names[0]))
     if len(names) > 1 and names[1] in limits:
-        ax.axhline(limits[names[1]], color="0.3", ls=":", lw=1, label=f"requirement limit {limits[names[1]]:g}")
+        ax.axhline(limits[names[1]], color="0.3", ls=":", lw=1, label=tag(names[1]))
     ax.set_xlabel(_label(names[0]))
     if len(names) > 1:
         ax.set_ylabel(_label(names[1]))
