@@ -353,3 +353,18 @@ def test_sweep_uses_the_config_load_table(tmp_path, capsys):
     spec = load_spec_from_table({"face_width": 14.0, "allowable_pressure": 1400.0, "rated_torque": 20.0})
     for l, cap in zip(doc["params"][0]["values"], doc["metrics"]["torque_capacity"]["values"]):
         assert cap == pytest.approx(torque_capacity(Design(swing_coefficient=0.15, rod_length=l), spec), rel=1e-9)
+
+
+def test_infeasibility_message_when_constraints_conflict():
+    """Each limit met by one design, never both: the message names what the closest design breaks."""
+    from swingdrive.explore.objectives import Evaluation
+    from swingdrive.explore.search import infeasibility_message
+
+    req = paper_requirement()
+    small = Evaluation({}, margins={"outer_diameter": 5.0, "transmission_angle": -3.0})
+    steep = Evaluation({}, margins={"outer_diameter": -0.5, "transmission_angle": 2.0})
+    msg = infeasibility_message([small, steep], req)
+    assert "never all together" in msg
+    # the closest design is `steep` (violation 0.5 mm / 10 mm scale < 3 deg / 5 deg scale): 140.5 mm
+    assert "outer diameter <= max_outer_diameter = 140 mm (that design: 140.5 mm)" in msg
+    assert "transmission angle" not in msg

@@ -232,21 +232,22 @@ class OptimizeResult:
     history: list = field(default_factory=list)  # per generation: number of feasible non-dominated designs
 
 
-def _describe(name, req, best) -> str:
+def _describe(name, req, best, which="best found") -> str:
+    od_which = "smallest valid drive found" if which == "best found" else which
     limit = {
         "outer_diameter": f"outer diameter <= max_outer_diameter = {req.max_outer_diameter:g} mm "
-                          f"(smallest valid drive found: {req.max_outer_diameter - best:.1f} mm)",
+                          f"({od_which}: {req.max_outer_diameter - best:.1f} mm)",
         "undercut": f"undercut margin >= min_undercut_margin = {req.min_undercut_margin:g} mm "
-                    f"(best found: {req.min_undercut_margin + best:.3f} mm)",
+                    f"({which}: {req.min_undercut_margin + best:.3f} mm)",
         "transmission_angle": f"transmission angle >= min_transmission_angle = {req.min_transmission_angle:g} deg "
-                              f"(best found: {req.min_transmission_angle + best:.2f} deg)",
+                              f"({which}: {req.min_transmission_angle + best:.2f} deg)",
         "te_budget": f"TE p{100 * req.yield_:g} <= te_budget_arcsec = {req.te_budget_arcsec} arcsec "
-                     f"(best found: {(req.te_budget_arcsec or 0) - best:.1f} arcsec)",
+                     f"({which}: {(req.te_budget_arcsec or 0) - best:.1f} arcsec)",
         "lost_motion_budget": f"lost motion p{100 * req.yield_:g} <= lost_motion_budget_arcmin = "
-                              f"{req.lost_motion_budget_arcmin} arcmin (best found: "
+                              f"{req.lost_motion_budget_arcmin} arcmin ({which}: "
                               f"{(req.lost_motion_budget_arcmin or 0) - best:.3f} arcmin)",
         "torque": f"torque capacity >= rated_torque = {req.rated_torque:g} N·m "
-                  f"(best found: {req.rated_torque + best:.1f} N·m)",
+                  f"({which}: {req.rated_torque + best:.1f} N·m)",
     }
     if name == "ratio":
         return f"tooth counts (ring_teeth, waves) in {list(req.tooth_pairs)}"
@@ -267,10 +268,12 @@ def infeasibility_message(archive: list, req: Requirement) -> str:
                 f"validation); widen [bounds]")
     if not never:
         closest = min((ev for ev in archive if ev.error is None), key=lambda e: e.violation)
-        never = [k for k, v in closest.margins.items() if v < 0.0]
-        head = "each constraint is met by some design but never all together; the closest design breaks"
-    else:
-        head = "binding constraints, met by none of the valid designs"
+        broken = [k for k, v in closest.margins.items() if v < 0.0]
+        return (f"no feasible design in {len(archive)} evaluations for the requirement: each constraint is met by "
+                f"some design but never all together; the closest design breaks: "
+                + "; ".join(_describe(k, req, closest.margins[k], "that design") for k in broken)
+                + " (more --generations or --population, or relax these limits)")
+    head = "binding constraints, met by none of the valid designs"
     return (f"no feasible design in {len(archive)} evaluations for the requirement: {head}: "
             + "; ".join(_describe(k, req, best.get(k, -math.inf)) for k in never))
 
