@@ -19,7 +19,7 @@ import numpy as np
 
 from swingdrive import PAPER_DESIGN
 from swingdrive.load import LoadSpec, datasheet, datasheet_positions, solve_load
-from swingdrive.load.solver import tooth_set, solve_tooth_set
+from swingdrive.load.solver import solve_tooth_set, tooth_set
 from swingdrive.te import paper_errors
 
 

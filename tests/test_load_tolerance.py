@@ -69,3 +69,17 @@ def test_cli_tolerance_reports_lost_motion_yield(capsys, tmp_path):
     assert "exact_resolves" in lo
     rc = main(["tolerance", str(cfg), "--samples", "256", "--step-deg", "6", "--loaded"])
     assert rc == 0 and "lost motion [arcmin]" in capsys.readouterr().out
+
+
+def test_sobol_indices_of_lost_motion():
+    """Lost motion as the Sobol metric: the indices of an untoleranced-looking group vanish and the
+    first-order indices sum to at most ~1 (SALib estimates; N = 64 gives CIs of ~0.1-0.2)."""
+    from swingdrive.analysis.sensitivity import sobol_indices
+
+    spec = tolerances_from_table({"rod_length": {"tolerance": 0.004}, "ring_eccentricity": {"tolerance": 1e-7}}, D)
+    res = sobol_indices(D, spec, samples=64, seed=1, metric="lost_motion", resamples=20)
+    d = res.to_dict()
+    assert d["metric"] == "lost_motion" and d["std_arcmin"] > 0
+    by = {i["group"]: i for i in d["indices"]}
+    # 0.1 nm of ring eccentricity cannot move a lost motion that 4 um rod errors spread over ~0.1 arcmin
+    assert by["ring_eccentricity"]["ST"] < 0.05 and by["rod_length"]["ST"] > 0.8

@@ -163,40 +163,71 @@ def load_monte_carlo(design, spec, *, samples: int, seed: int = 0, load: LoadSpe
     if spec_lost_motion_arcmin is not None and not (np.isfinite(spec_lost_motion_arcmin) and spec_lost_motion_arcmin > 0):
         raise ConfigError(f"--spec-lost-motion-arcmin={spec_lost_motion_arcmin!r}: must be a positive number [arcmin]")
     load = LoadSpec() if load is None else load
-    phi = datasheet_positions(design, positions)
-    gaps_tensor, state = gap_tensor(design, phi, model, spec.wg_orders)
-    base = tooth_set_from_te(design, load, state)
-    t_r = float(load.rated_torque) if load.rated_torque is not None else torque_capacity(design, load, wg_angle=phi)
-    t_load = float(load.torque)
-    w, te0 = tangent_weights(base, load, t_load)  # linearisation of the loaded TE
-    with np.errstate(invalid="ignore", divide="ignore"):
-        per_arm = np.where(base.arm != 0, w / np.where(base.arm != 0, base.arm, 1.0), 0.0)
-    te_coeffs = np.einsum("pt,ptk->pk", per_arm, gaps_tensor)  # (n_pos, K) [rad/mm]
-    loaded0 = solve_tooth_set(base, load, [t_load]).loaded[:, 0, :]  # error-free loaded set (n_pos, n_t)
-    scale = spec.scale()
-    n_pos, n_t = base.arm.shape
-    per_chunk = max(BLOCK, (CHUNK_ROWS // n_pos) // BLOCK * BLOCK)
+    ev = LoadedEvaluator(design, spec, load=load, model=model, positions=positions)
     out = {k: np.zeros(samples) for k in ("lm", "bl", "pre", "p2p", "mean")}
     resolved = np.zeros(samples, dtype=bool)
-    torques = np.array([-0.03 * t_r, 0.03 * t_r, 0.0])
+    scale = spec.scale()
+    per_chunk = max(BLOCK, (CHUNK_ROWS // positions) // BLOCK * BLOCK)
     for start in range(0, samples, per_chunk):
         stop = min(samples, start + per_chunk)
-        z = draw_assemblies(spec, seed, start, stop) * scale  # (n, K) [mm]
-        n = stop - start
-        g = np.einsum("ptk,nk->npt", gaps_tensor, z)  # (n, n_pos, n_t) [mm]
+        f = ev.figures(draw_assemblies(spec, seed, start, stop) * scale)
+        for k in out:
+            out[k][start:stop] = f[k]
+        resolved[start:stop] = f["resolved"]
+        if progress:
+            progress(stop)
+    return LoadToleranceResult(samples, seed, model, ev.t_load, ev.t_r, positions, out["lm"], out["bl"], out["pre"],
+                               out["p2p"], out["mean"], resolved, spec_lost_motion_arcmin,
+                               {"error_free_lost_motion_arcmin": ev.error_free_lost_motion_arcmin})
+
+
+class LoadedEvaluator:
+    """The loaded drive's datasheet figures of many assemblies, from their parameter vectors [mm].
+
+    Built once per design, tolerances (for the parameter layout), load and positions; :meth:`figures`
+    takes a block of assemblies ``(n, n_params)`` [mm] (the Monte Carlo, the Sobol indices).
+    """
+
+    def __init__(self, design, spec, *, load: LoadSpec | None = None, model: str = "linear",
+                 positions: int = DEFAULT_POSITIONS):
+        load = LoadSpec() if load is None else load
+        phi = datasheet_positions(design, positions)
+        self.gaps, state = gap_tensor(design, phi, model, spec.wg_orders)
+        self.base = base = tooth_set_from_te(design, load, state)
+        self.load = load
+        self.t_r = float(load.rated_torque) if load.rated_torque is not None else torque_capacity(design, load, wg_angle=phi)
+        self.t_load = float(load.torque)
+        w, self.te0 = tangent_weights(base, load, self.t_load)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            per_arm = np.where(base.arm != 0, w / np.where(base.arm != 0, base.arm, 1.0), 0.0)
+        self.te_coeffs = np.einsum("pt,ptk->pk", per_arm, self.gaps)  # (n_pos, K) [rad/mm]
+        self.loaded0 = solve_tooth_set(base, load, [self.t_load]).loaded[:, 0, :]
+        self.torques = np.array([-0.03 * self.t_r, 0.03 * self.t_r, 0.0])
+        d0 = solve_tooth_set(base, load, self.torques[:2]).mesh_dtheta
+        self.error_free_lost_motion_arcmin = float((d0[:, 0] - d0[:, 1]).max() / RAD_PER_ARCMIN)
+
+    def figures(self, z, lost_motion_only: bool = False) -> dict:
+        """Per-assembly ``lm`` (lost motion [arcmin]), ``bl`` (backlash [arcmin]), ``pre`` (preload [N]),
+        ``p2p`` and ``mean`` (loaded TE [arcsec]) and ``resolved`` for parameters ``z`` (n, K) [mm]."""
+        base, load, t_load = self.base, self.load, self.t_load
+        n = z.shape[0]
+        n_pos = base.arm.shape[0]
+        g = np.einsum("ptk,nk->npt", self.gaps, z)  # (n, n_pos, n_t) [mm]
         ts = _stacked(base, g)
-        sol = solve_tooth_set(ts, load, torques)
-        dt = sol.mesh_dtheta.reshape(n, n_pos, 3)
-        out["lm"][start:stop] = ((dt[..., 0] - dt[..., 1]) / RAD_PER_ARCMIN).max(1)
+        torques = self.torques[:2] if lost_motion_only else self.torques
+        sol = solve_tooth_set(ts, load, torques, pressures=False)
+        dt = sol.mesh_dtheta.reshape(n, n_pos, len(torques))
+        out = {"lm": ((dt[..., 0] - dt[..., 1]) / RAD_PER_ARCMIN).max(1)}
+        if lost_motion_only:
+            return out
         lo, hi = zero_torque_interval(ts)
-        out["bl"][start:stop] = (np.maximum(hi - lo, 0.0) / RAD_PER_ARCMIN).reshape(n, n_pos).max(1)
+        out["bl"] = (np.maximum(hi - lo, 0.0) / RAD_PER_ARCMIN).reshape(n, n_pos).max(1)
         free = (hi - lo).reshape(n, n_pos) > 0
-        pre = sol.force_ring[:, 2, :].max(-1).reshape(n, n_pos)
-        out["pre"][start:stop] = np.where(free, 0.0, pre).max(1)
+        out["pre"] = np.where(free, 0.0, sol.force_ring[:, 2, :].max(-1).reshape(n, n_pos)).max(1)
         # loaded TE: linearised, then exact where the linearised state loads another set of teeth
-        te_lin = z @ te_coeffs.T  # (n, n_pos) [rad], the part the errors add
-        s_lin = g - base.arm[None] * (te0[None, :] + te_lin)[..., None]
-        flip = (s_lin > 0) != loaded0[None]
+        te_lin = z @ self.te_coeffs.T  # (n, n_pos) [rad], the part the errors add
+        s_lin = g - base.arm[None] * (self.te0[None, :] + te_lin)[..., None]
+        flip = (s_lin > 0) != self.loaded0[None]
         # a tooth that changes side matters only if the force its approach stands for moves a
         # noticeable part of the torque (teeth at a dwell flip on nanometres and carry nothing)
         force = (np.abs(s_lin) / base.compliance[None]) ** (1.0 / base.exponent)
@@ -204,15 +235,10 @@ def load_monte_carlo(design, spec, *, samples: int, seed: int = 0, load: LoadSpe
         te = te_lin.copy()
         if changed.any():
             idx = np.flatnonzero(changed)
-            exact = solve_tooth_set(_stacked(base, g[idx]), load, [t_load]).mesh_dtheta[:, 0].reshape(len(idx), n_pos)
-            te[idx] = exact - te0[None, :]
-        resolved[start:stop] = changed
-        out["p2p"][start:stop] = np.ptp(te, axis=1) / RAD_PER_ARCSEC
-        out["mean"][start:stop] = te.mean(axis=1) / RAD_PER_ARCSEC
-        if progress:
-            progress(stop)
-    return LoadToleranceResult(samples, seed, model, t_load, t_r, positions, out["lm"], out["bl"], out["pre"],
-                               out["p2p"], out["mean"], resolved, spec_lost_motion_arcmin,
-                               {"error_free_lost_motion_arcmin": float(
-                                   ((lambda d: (d[:, 0] - d[:, 1]).max())(solve_tooth_set(base, load, torques[:2]).mesh_dtheta))
-                                   / RAD_PER_ARCMIN)})
+            exact = solve_tooth_set(_stacked(base, g[idx]), load, [t_load], pressures=False).mesh_dtheta[:, 0]
+            te[idx] = exact.reshape(len(idx), n_pos) - self.te0[None, :]
+        out["resolved"] = changed
+        out["p2p"] = np.ptp(te, axis=1) / RAD_PER_ARCSEC
+        out["mean"] = te.mean(axis=1) / RAD_PER_ARCSEC
+        return out
+

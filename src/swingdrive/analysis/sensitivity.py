@@ -133,7 +133,7 @@ class SobolResult:
     S1_conf: np.ndarray
     ST: np.ndarray
     ST_conf: np.ndarray
-    variance: float  # variance of the metric [rad^2]
+    variance: float  # variance of the metric [rad^2]; lost_motion: [arcmin^2]
 
     def to_dict(self) -> dict:
         return {
@@ -144,7 +144,8 @@ class SobolResult:
             "samples": self.samples,
             "evaluations": self.evaluations,
             "confidence": self.confidence,
-            "std_deg": math.degrees(math.sqrt(self.variance)),
+            **({"std_arcmin": math.sqrt(self.variance)} if self.metric == "lost_motion"
+               else {"std_deg": math.degrees(math.sqrt(self.variance))}),
             "indices": [
                 {"group": g, "S1": s1, "S1_conf": c1, "ST": st, "ST_conf": ct}
                 for g, s1, c1, st, ct in zip(self.groups, self.S1, self.S1_conf, self.ST, self.ST_conf)
@@ -155,7 +156,7 @@ class SobolResult:
 def sobol_indices(design, tolerances: ToleranceSpec | dict | None = None, *, samples: int = DEFAULT_SOBOL_SAMPLES,
                   seed: int = 0, model: str = "linear", combine: str = "loaded", metric: str = "peak_to_peak",
                   wg_angle=None, step_deg: float = DEFAULT_STEP_DEG, confidence: float = 0.95,
-                  resamples: int = DEFAULT_RESAMPLES) -> SobolResult:
+                  resamples: int = DEFAULT_RESAMPLES, load=None) -> SobolResult:
     """Sobol first- and total-order indices of a TE metric over the error groups (SALib).
 
     Parameters
@@ -169,9 +170,12 @@ def sobol_indices(design, tolerances: ToleranceSpec | dict | None = None, *, sam
         Seeds the scrambling of the Sobol' sequence and the bootstrap.
     model : {"linear", "paper"}
     combine : {"loaded", "rigid"}
-    metric : {"peak_to_peak", "max_abs", "rms", "mean"}
+    metric : {"peak_to_peak", "max_abs", "rms", "mean", "lost_motion"}
         Per-assembly TE metric over the grid. ``mean`` on a one-point ``wg_angle`` is the TE at
-        that angle, a linear (additive) function of the groups.
+        that angle, a linear (additive) function of the groups. ``lost_motion``: the loaded drive's
+        lost motion [arcmin, variance in arcmin^2] under ``load`` (a :class:`~swingdrive.load.LoadSpec`,
+        default 20 N·m, rated torque = capacity) at 72 positions, solved exactly per assembly
+        (:class:`swingdrive.analysis.load_tolerance.LoadedEvaluator`); ``combine`` is not used.
     wg_angle : array_like, optional
         WG angles [rad]; default one ring revolution at ``step_deg`` [deg].
     confidence : float
@@ -187,7 +191,7 @@ def sobol_indices(design, tolerances: ToleranceSpec | dict | None = None, *, sam
         raise ConfigError(f"samples={samples!r}: must be a power of 2 >= 2 (the balance of the Sobol' sequence)")
     seed = _check_seed(seed)
     _check_confidence(confidence)
-    _choice("metric", metric, METRICS)
+    _choice("metric", metric, METRICS + ("lost_motion",))
     if isinstance(resamples, bool) or not isinstance(resamples, (int, np.integer)) or resamples < 10:
         raise ConfigError(f"resamples={resamples!r}: must be an integer >= 10")
     spec = tolerances if isinstance(tolerances, ToleranceSpec) else tolerances_from_table(tolerances, design)
@@ -196,12 +200,21 @@ def sobol_indices(design, tolerances: ToleranceSpec | dict | None = None, *, sam
         raise ConfigError(f"tolerances: Sobol indices need at least two toleranced error groups, got {sorted(set(groups))}")
     problem = {"num_vars": len(names), "names": names, "bounds": [[0.0, 1.0]] * len(names), "groups": groups}
     u = sobol_sample.sample(problem, int(samples), calc_second_order=False, scramble=True, seed=seed)
-    evaluator = linear_te(design, wg_angle, model=model, combine=combine, orders=(), wg_orders=spec.wg_orders,
-                          step_deg=step_deg).scaled(spec.scale())
     y = np.empty(u.shape[0])
-    for a in range(0, u.shape[0], EVAL_ROWS):
-        b = min(a + EVAL_ROWS, u.shape[0])
-        y[a:b] = evaluator.metrics(spec.from_uniform(u[a:b]))[metric]
+    if metric == "lost_motion":
+        from swingdrive.analysis.load_tolerance import LoadedEvaluator
+
+        loaded = LoadedEvaluator(design, spec, load=load, model=model)
+        rows = max(1, 40_000 // 72)
+        for a in range(0, u.shape[0], rows):
+            b = min(a + rows, u.shape[0])
+            y[a:b] = loaded.figures(spec.from_uniform(u[a:b]) * spec.scale(), lost_motion_only=True)["lm"]
+    else:
+        evaluator = linear_te(design, wg_angle, model=model, combine=combine, orders=(), wg_orders=spec.wg_orders,
+                              step_deg=step_deg).scaled(spec.scale())
+        for a in range(0, u.shape[0], EVAL_ROWS):
+            b = min(a + EVAL_ROWS, u.shape[0])
+            y[a:b] = evaluator.metrics(spec.from_uniform(u[a:b]))[metric]
     res = sobol_analyze.analyze(problem, y, calc_second_order=False, num_resamples=int(resamples),
                                 conf_level=confidence, seed=seed)
     from SALib.util import compute_groups_matrix

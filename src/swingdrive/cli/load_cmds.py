@@ -82,7 +82,7 @@ def cmd_load(args) -> int:
     stiff = sol.stiffness_Nm_per_arcmin[:, 0]
     good = dev[ok]
     summary = {
-        "model": args.model, "contact_law": load.contact_law, "points": int(len(phi)), "solved_points": int(ok.sum()),
+        "model": args.model, "contact_law": load.contact_law, "points": len(phi), "solved_points": int(ok.sum()),
         "deviation_mean_arcsec": float(good.mean()) if good.size else None,
         "deviation_min_arcsec": float(good.min()) if good.size else None,
         "deviation_max_arcsec": float(good.max()) if good.size else None,
@@ -136,7 +136,7 @@ def cmd_load(args) -> int:
                      for i, p in enumerate(phi)],
                     ["WG [deg]", "deviation [\"]", "T_in [N·m]", "K [N·m/arcmin]", "teeth", "max P_K [N]", "max p0 [MPa]"])
     else:
-        print(f"(per-position and per-tooth values: --json, or --wg-angle with at most 40 angles for a table)")
+        print("(per-position and per-tooth values: --json, or --wg-angle with at most 40 angles for a table)")
     return 0
 
 

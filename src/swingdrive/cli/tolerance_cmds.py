@@ -189,7 +189,7 @@ def cmd_sensitivity(args) -> int:
         if combine == "single":
             raise ConfigError("--combine single: Sobol indices are over a whole drive; use loaded or rigid")
         res = sobol_indices(cfg.design, _tolerance_spec(cfg), samples=args.samples, seed=args.seed, model=model,
-                            combine=combine, metric=args.metric, step_deg=args.step_deg)
+                            combine=combine, metric=args.metric, step_deg=args.step_deg, load=cfg.load)
         if png_path:
             from swingdrive.plot.tolerance_plots import plot_sobol
 
@@ -278,7 +278,8 @@ def register(subparsers) -> None:
                    help="default: paper for oat (the paper's curves), linear for sobol")
     p.add_argument("--combine", choices=("single", "rigid", "loaded"), default=None,
                    help="default: single for oat, loaded for sobol")
-    p.add_argument("--metric", choices=("peak_to_peak", "max_abs", "rms", "mean"), default="peak_to_peak")
+    p.add_argument("--metric", choices=("peak_to_peak", "max_abs", "rms", "mean", "lost_motion"), default="peak_to_peak",
+                   help="per-assembly metric; lost_motion: the loaded drive's, under [load] (docs/load.md)")
     p.add_argument("--step-deg", type=float, default=1.0, help="WG step [deg] (default 1)")
     p.add_argument("--plot", default=None, metavar="FILE", help="bar chart (PNG)")
     p.add_argument("--json", action="store_true")

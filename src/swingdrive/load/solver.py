@@ -410,8 +410,12 @@ def _check_torque(torque):
     return t
 
 
-def solve_tooth_set(ts: ToothSet, load: LoadSpec, torque) -> LoadSolution:
-    """Equilibrium for a prepared :class:`ToothSet` at torques ``torque`` [N·m] (1-D)."""
+def solve_tooth_set(ts: ToothSet, load: LoadSpec, torque, pressures: bool = True) -> LoadSolution:
+    """Equilibrium for a prepared :class:`ToothSet` at torques ``torque`` [N·m] (1-D).
+
+    ``pressures=False`` skips the Hertz pressures and half-widths (returned as zeros): the Monte
+    Carlo needs only forces and angles.
+    """
     t = _check_torque(torque)
     target = np.broadcast_to(1000.0 * t[None, :], (len(ts.wg_angle), len(t))).copy()
     x, conv = _solve(ts, target)
@@ -421,8 +425,11 @@ def solve_tooth_set(ts: ToothSet, load: LoadSpec, torque) -> LoadSolution:
     pw = ts.rho[:, None, :] * p
     e_ring = load.e_star("ring")
     e_wg = load.e_star("wg")
-    p0_k, a_k = hertz_line_contact(p, ts.radius_ring[:, None, :], load.face_width, e_ring)
-    p0_h, a_h = hertz_line_contact(pw, ts.radius_wg[:, None, :], load.face_width, e_wg)
+    if pressures:
+        p0_k, a_k = hertz_line_contact(p, ts.radius_ring[:, None, :], load.face_width, e_ring)
+        p0_h, a_h = hertz_line_contact(pw, ts.radius_wg[:, None, :], load.face_width, e_wg)
+    else:
+        p0_k = a_k = p0_h = a_h = np.zeros_like(p)
     t_in = (pw * ts.arm_wg[:, None, :]).sum(-1) / 1000.0
     if load.structure_stiffness is not None:
         ks = load.structure_stiffness / RAD_PER_ARCMIN  # [N·m/rad]
