@@ -368,3 +368,20 @@ def test_infeasibility_message_when_constraints_conflict():
     # the closest design is `steep` (violation 0.5 mm / 10 mm scale < 3 deg / 5 deg scale): 140.5 mm
     assert "outer diameter <= max_outer_diameter = 140 mm (that design: 140.5 mm)" in msg
     assert "transmission angle" not in msg
+
+
+@pytest.mark.skipif(not load_available(), reason="needs the loaded-drive model (issue 9)")
+def test_lost_motion_sample_equals_the_loaded_tolerance_monte_carlo():
+    """Two implementations of the same figure: the objective's stacked solve and issue 9's loaded Monte
+    Carlo (analysis.load_tolerance) on the same assemblies and the 36 datasheet positions agree to round-off."""
+    from dataclasses import replace
+
+    la = pytest.importorskip("swingdrive.analysis.load_tolerance")
+    from swingdrive.analysis.tolerance import tolerances_from_table
+    from swingdrive.explore import loaded
+
+    req = replace(paper_requirement(), lost_motion_samples=16)
+    d = Design(swing_coefficient=0.16)
+    spec = loaded.load_spec(req, 10.0)
+    mc = la.load_monte_carlo(d, tolerances_from_table(None, d), samples=16, seed=req.seed, load=spec, positions=36)
+    assert np.max(np.abs(loaded.lost_motion_sample(d, req, spec) - mc.lost_motion_arcmin)) < 1e-12
