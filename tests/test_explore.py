@@ -226,6 +226,10 @@ def test_cli_optimize_json_shape_files_and_no_overwrite(tmp_path, capsys):
     assert (out / "design_001.toml").read_bytes() == before
     code, _, err = run(capsys, *argv, "--overwrite")
     assert code == 0, err
+    if len(doc["designs"]) > 1:  # a smaller front over an earlier one: the leftover files are named, not deleted
+        code, _, err = run(capsys, *argv, "--overwrite", "--max-designs", 1)
+        assert code == 0 and "of an earlier run remain (design_002.toml" in err
+        assert (out / "design_002.toml").exists()
 
 
 def test_cli_optimize_infeasible_exit_2(tmp_path, capsys):

@@ -46,6 +46,15 @@ def cmd_optimize(args) -> int:
     res = optimize(req, objectives, generations=args.generations, population=args.population, seed=args.seed,
                    scheduler=args.scheduler, progress=_progress(args), max_designs=args.max_designs)
     paths = write_front(res, req, out, overwrite=args.overwrite)
+    import re
+
+    written = {p.name for p in paths["configs"]}
+    stale = sorted(p.name for p in out.iterdir() if re.fullmatch(r"design_\d{3}\.toml", p.name) and p.name not in written)
+    if stale:
+        from swingdrive.cli.common import warn
+
+        warn(f"--out={args.out!r}: {len(stale)} design file(s) of an earlier run remain ({stale[0]} ...), "
+             f"not part of this front")
     doc = result_json(res, paths)
     if args.json:
         print_json(doc)
