@@ -59,8 +59,8 @@ DEFAULTS = {
     "rated_torque": 20.0,  # [N·m] the paper's rig load (Wei 2020, sect. 6)
     "max_outer_diameter": 140.0,  # [mm] the paper's drive: 128.5 mm with the default ring wall
     "max_face_width": 20.0,  # [mm]
-    "allowable_pressure": 1500.0,  # [MPa] through-hardened bearing steel, static-load level of ISO 76 is 4000;
-    # 1500 MPa is a common design value for line contacts running in oil
+    "allowable_pressure": 1500.0,  # [MPa] the loaded-drive model's default (swingdrive.load.ALLOWABLE_PRESSURE_MPA:
+    # ISO 6336-5 contact-stress limit of case-hardened steel, quality MQ)
     "min_transmission_angle": 20.0,  # [deg] the paper's drive: 21.9 deg (rules.min_transmission_angle)
     "min_undercut_margin": 0.5,  # [mm] the paper's drive: 1.98 mm (ring)
     "ring_wall": 8.0,  # [mm] ring wall outside the deepest tooth space (the paper states none; 8 mm
