@@ -23,6 +23,7 @@ COMMAND_MODULES = (
     "swingdrive.cli.report_cmds",
     "swingdrive.cli.datasheet_cmds",
     "swingdrive.cli.load_cmds",
+    "swingdrive.cli.explore_cmds",
 )
 
 
