@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import distributed
 import numpy as np
 import pytest
 
@@ -14,7 +15,6 @@ D = Design()
 
 
 def test_local_cluster_equals_in_process():
-    distributed = pytest.importorskip("distributed")
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False, dashboard_address=None) as cl:
         remote = monte_carlo(D, None, samples=3000, seed=8, step_deg=3.0, chunk_mib=0.1, scheduler=cl.scheduler_address)
         with distributed.Client(cl) as client:
@@ -43,7 +43,6 @@ def test_bad_scheduler_is_a_config_error():
 
 
 def test_streamed_run_on_a_cluster_equals_in_process_and_stops_on_a_callback_error():
-    distributed = pytest.importorskip("distributed")
     from swingdrive.analysis.tolerance import Cancelled
 
     kw = dict(samples=3000, seed=8, step_deg=4.0, chunk_mib=0.05, store_limit=500, spec_rad=2.9e-4)

@@ -248,7 +248,6 @@ def test_bad_monte_carlo_arguments(kw, match):
 
 # --- exact model subsample ----------------------------------------------------------------------
 def test_exact_model_agrees_with_fast_path_on_a_subsample():
-    pytest.importorskip("swingdrive.te.exact")
     res = monte_carlo(D, None, samples=BLOCK, seed=2, step_deg=6.0, exact_check=3)
     ex = res.info["exact_check"]
     # second-order terms: relative size ~ tolerance / moment arm ~ 0.006 / 10 mm; 5 % leaves room for
@@ -425,7 +424,6 @@ def test_an_exception_from_the_callback_stops_the_run_promptly(monkeypatch, erro
 
 
 def test_exact_model_calls_back_per_assembly():
-    pytest.importorskip("swingdrive.te.exact")
     seen = []
     monte_carlo(D, None, samples=2, seed=1, model="exact", step_deg=6.0, callback=lambda d, t: seen.append((d, t)))
     assert seen == [(1, 2), (2, 2)]

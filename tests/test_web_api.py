@@ -10,14 +10,10 @@ import time
 
 import numpy as np
 import pytest
+from fastapi.testclient import TestClient  # fastapi and httpx are in the test extra: a missing one is a failure
 
-pytest.importorskip("fastapi", reason="the web app needs fastapi (pip install fastapi uvicorn python-multipart)")
-pytest.importorskip("httpx", reason="FastAPI's TestClient needs httpx")
-
-from fastapi.testclient import TestClient  # noqa: E402
-
-from swingdrive.design import Design  # noqa: E402
-from swingdrive.web.app import create_app  # noqa: E402
+from swingdrive.design import Design
+from swingdrive.web.app import create_app
 
 ARCSEC = 180 / math.pi * 3600
 

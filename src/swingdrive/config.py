@@ -116,8 +116,8 @@ def load_config(path: str | Path | None, *, validate: bool = True) -> Config:
 def validate_config(cfg: Config) -> Config:
     """Parse every section of ``cfg`` once, so that any bad key or value raises :class:`ConfigError` now.
 
-    ``[errors]``, ``[tolerances]`` and ``[rig]`` live in their own packages (imported here, lazily,
-    to keep this module free of them); a package that is not installed is skipped.
+    ``[errors]``, ``[tolerances]`` and ``[rig]`` are parsed by their own packages (imported here
+    when needed, to keep this module light); a broken import is an error, never a skipped check.
     """
     import importlib
 
@@ -128,13 +128,8 @@ def validate_config(cfg: Config) -> Config:
         ("rig", "swingdrive.rig.virtual", "rig_from_options", lambda f: f(cfg.rig)),
     )
     for section, module, name, call in checks:
-        if not getattr(cfg, section):
-            continue
-        try:
-            func = getattr(importlib.import_module(module), name)
-        except (ImportError, AttributeError):  # an optional part of the library that is not installed
-            continue
-        call(func)
+        if getattr(cfg, section):
+            call(getattr(importlib.import_module(module), name))
     return cfg
 
 

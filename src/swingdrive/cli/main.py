@@ -37,14 +37,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="swingdrive", description="Design and transmission-error analysis of swing-rod movable teeth drives.")
     parser.add_argument("--version", action="version", version=f"swingdrive {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
-    for name in COMMAND_MODULES:
-        try:
-            module = importlib.import_module(name)
-        except ModuleNotFoundError as exc:
-            if exc.name == name:
-                continue
-            raise
-        module.register(sub)
+    for name in COMMAND_MODULES:  # a broken import is a bug to see, never a silently missing command
+        importlib.import_module(name).register(sub)
     return parser
 
 

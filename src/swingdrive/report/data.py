@@ -2,16 +2,11 @@
 
 The presentation layer computes nothing of the model itself: every number here comes from a
 library call (:mod:`swingdrive.kinematics`, :mod:`swingdrive.te`, :mod:`swingdrive.analysis`,
-:mod:`swingdrive.rig`). What this module adds is the choice of *what* to show and the lookup of
-optional parts of the library: the tolerance study, the sensitivity analysis and the rig
-comparison are separate packages, and a section whose package or function is not installed is
-omitted with a note (:class:`Missing`) instead of failing the whole report.
+:mod:`swingdrive.rig`). What this module adds is the choice of *what* to show.
 """
 
 from __future__ import annotations
 
-import importlib
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -21,17 +16,6 @@ from swingdrive.te import ERROR_GROUPS, errors_from_table, paper_errors, transmi
 
 COMPARED_MODELS = ("paper", "linear", "exact")  # the three models of MODEL.md sect. 6, overlaid on the combined curve
 DEFAULT_STEP_DEG = 0.5  # WG step [deg]: the library default, 360 points per ring tooth of the paper drive
-
-
-@dataclass(frozen=True)
-class Missing:
-    """A section that cannot be produced because a library part is not installed."""
-
-    what: str
-    reason: str
-
-    def note(self) -> str:
-        return f"{self.what} omitted: {self.reason}"
 
 
 def as_config(config) -> Config:
@@ -95,18 +79,3 @@ def te_table(results: dict) -> list[dict]:
             "valid_fraction": float(np.mean(res.valid)),
         })
     return rows
-
-
-# --- optional parts of the library -----------------------------------------------------------------
-
-
-def optional(module: str, *names: str):
-    """``(module, None)`` if ``module`` and every attribute in ``names`` exist, else ``(None, Missing)``."""
-    try:
-        mod = importlib.import_module(module)
-    except ImportError as exc:
-        return None, Missing(module, f"{module} is not installed ({exc})")
-    absent = [n for n in names if not hasattr(mod, n)]
-    if absent:
-        return None, Missing(module, f"{module} has no {', '.join(absent)}")
-    return mod, None

@@ -246,11 +246,10 @@ def run_study(cfg, opts, tick):
     The library calls it after every chunk (every assembly of the exact model); cancelling makes
     ``tick`` raise :class:`StudyCancelled`, which stops the run within about one chunk.
     """
-    tol, missing = D.optional("swingdrive.analysis.tolerance", "monte_carlo", "tolerances_from_table")
-    if missing:
-        raise ConfigError(f"tolerance study unavailable: {missing.reason}")
-    spec = tol.tolerances_from_table(cfg.tolerances, cfg.design)
-    return tol.monte_carlo(cfg.design, spec, samples=opts["samples"], seed=opts["seed"], model=opts["model"],
+    from swingdrive.analysis.tolerance import monte_carlo, tolerances_from_table
+
+    spec = tolerances_from_table(cfg.tolerances, cfg.design)
+    return monte_carlo(cfg.design, spec, samples=opts["samples"], seed=opts["seed"], model=opts["model"],
                            combine=opts["combine"], callback=tick)
 
 
@@ -329,9 +328,9 @@ def create_app(workdir: str | Path | None = None) -> FastAPI:
     @app.get("/api/defaults")
     def defaults():
         """The paper's drive and study conditions, to fill the form."""
+        from swingdrive.analysis.tolerance import default_tolerance_table
         from swingdrive.te.errors import PAPER_ERROR_MM, PAPER_PHASE_DEG
 
-        tol_table, _ = D.optional("swingdrive.analysis.tolerance", "default_tolerance_table")
         e, p = PAPER_ERROR_MM, PAPER_PHASE_DEG
         return ok({
             "design": Design().to_dict(),
@@ -341,9 +340,9 @@ def create_app(workdir: str | Path | None = None) -> FastAPI:
                 "ring_eccentricity": {"magnitude": e, "phase_deg": p},
                 "ring_profile": {"form": e, "radial": e, "pitch": e},
             },
-            "tolerances": tol_table.default_tolerance_table() if tol_table else {},
+            "tolerances": default_tolerance_table(),
             "choices": {"motion_law": list(_motion_laws()), "ring_rotation": ["same", "opposite"]},
-            "features": {"study": tol_table is not None, "rig": D.optional("swingdrive.rig.analysis", "analyze_file")[0] is not None},
+            "features": {"study": True, "rig": True},  # every part of the library is always there (the page's API keeps the field)
         })
 
     # -- design --
@@ -441,10 +440,9 @@ def create_app(workdir: str | Path | None = None) -> FastAPI:
             "samples": _int_option(opts, "samples", 2000, 1, MAX_EXACT_SAMPLES if model == "exact" else MAX_STUDY_SAMPLES),
             "seed": _int_option(opts, "seed", 0, 0, 2**63 - 1),
         }
-        tol, missing = D.optional("swingdrive.analysis.tolerance", "tolerances_from_table")
-        if missing:
-            raise ConfigError(f"tolerance study unavailable: {missing.reason}")
-        tol.tolerances_from_table(cfg.tolerances, cfg.design)  # validate now: the error goes next to its field
+        from swingdrive.analysis.tolerance import tolerances_from_table
+
+        tolerances_from_table(cfg.tolerances, cfg.design)  # validate now: the error goes next to its field
         for old in [j for j in jobs.values() if j.state != "running"][:-20]:  # keep the last finished ones
             jobs.pop(old.id, None)
         job = StudyJob(cfg, o).start()
@@ -472,9 +470,9 @@ def create_app(workdir: str | Path | None = None) -> FastAPI:
     def rig_upload(file: UploadFile = File(...), config: str = Form("{}")):
         import json
 
-        rig, missing = D.optional("swingdrive.rig.analysis", "analyze_file")
-        if missing:
-            raise ConfigError(f"rig analysis unavailable: {missing.reason}")
+        from swingdrive.rig.analysis import analyze_file
+        from swingdrive.rig.compare import compare_with_model
+
         try:
             body = json.loads(config or "{}")
         except ValueError:
@@ -492,7 +490,7 @@ def create_app(workdir: str | Path | None = None) -> FastAPI:
         with path.open("wb") as fh:
             shutil.copyfileobj(file.file, fh)
         try:
-            an = rig.analyze_file(path, cfg.design)
+            an = analyze_file(path, cfg.design)
         except SwingdriveError as exc:
             shutil.rmtree(folder, ignore_errors=True)
             msg = str(exc).replace(str(path), name)
@@ -501,15 +499,8 @@ def create_app(workdir: str | Path | None = None) -> FastAPI:
         summary = an.to_dict()
         summary["source"] = name
         out = {"id": rid, "summary": summary, "curves": [], "comparison": None, "message": ""}
-        cmp, missing = D.optional("swingdrive.rig.compare", "compare_with_model")
-        if cmp is None:
-            step = max(1, int(math.ceil(an.angle_deg.size / MAX_CURVE_POINTS)))
-            out["curves"].append({"name": "rig", "label": "rig, synchronous average",
-                                  "x": an.angle_deg[::step], "y": an.sync_te_deg[::step] * 3600.0})
-            out["message"] = missing.note()
-            return ok(out)
         combine = "loaded" if o["combine"] == "single" else o["combine"]
-        c = cmp.compare_with_model(an, cfg.design, _errors_of(cfg), model=o["model"], combine=combine)
+        c = compare_with_model(an, cfg.design, _errors_of(cfg), model=o["model"], combine=combine)
         step = max(1, int(math.ceil(c.angle_deg.size / MAX_CURVE_POINTS)))
         out["comparison"] = c.to_dict()
         out["curves"] = [
