@@ -155,9 +155,6 @@ def cmd_profile(args) -> int:
 
 
 def cmd_draw(args) -> int:
-    import matplotlib
-
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     from swingdrive.plot.drawing import plot_drive, plot_profiles, save_figure

@@ -42,12 +42,28 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def use_file_backend() -> None:
+    """Draw with Matplotlib's non-interactive Agg backend: the CLI only writes figures to files.
+
+    The backend is chosen here, at the entry point, and nowhere in the library, so that importing
+    swingdrive in a notebook keeps its inline plots. Before Matplotlib is imported this only sets
+    ``MPLBACKEND`` (read at its first import), so that commands that draw nothing do not pay for it.
+    """
+    if "matplotlib" in sys.modules:
+        import matplotlib
+
+        matplotlib.use("Agg")
+    else:
+        os.environ["MPLBACKEND"] = "Agg"
+
+
 def main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
         parser.print_help()
         return 2
+    use_file_backend()
     try:
         return int(args.func(args) or 0)
     except SwingdriveError as exc:

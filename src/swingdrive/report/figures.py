@@ -1,4 +1,4 @@
-"""Figures of the report (matplotlib, Agg). Drawing only: every curve is a library result.
+"""Figures of the report (matplotlib; the caller picks the backend). Drawing only: every curve is a library result.
 
 The drive picture and the profile figure come from :mod:`swingdrive.plot.drawing`; the TE curves
 from :func:`swingdrive.plot.te_plots.plot_te`. The rig figures are :mod:`swingdrive.rig.plot`'s; the
@@ -10,13 +10,10 @@ from __future__ import annotations
 import base64
 import io
 
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from swingdrive.te.study import GROUP_LABELS  # noqa: E402
+from swingdrive.te.study import GROUP_LABELS
 
 FIGURE_DPI = 100  # PNG resolution in the HTML: sharp on screen, ~100 kB per figure
 

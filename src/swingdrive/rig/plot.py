@@ -3,8 +3,9 @@ the measured-against-model overlay and the identified errors.
 
 Computation never draws (STYLE.md): these functions take the result objects of
 :mod:`swingdrive.rig.analysis` and :mod:`swingdrive.rig.compare` / :mod:`swingdrive.rig.identify`
-and draw them on Matplotlib axes (Agg backend when saving to a file). TE is shown in arc-seconds,
-the unit in which encoder accuracies are rated, angles in degrees.
+and draw them on Matplotlib axes, with the caller's backend (the CLI picks Agg, a notebook keeps
+its inline one). TE is shown in arc-seconds, the unit in which encoder accuracies are rated,
+angles in degrees.
 """
 
 from __future__ import annotations
@@ -17,14 +18,7 @@ ARCSEC_PER_DEG = 3600.0
 
 
 def _plt():
-    import matplotlib
-
-    if matplotlib.get_backend().lower() not in ("agg", "pdf", "svg", "ps", "cairo"):
-        try:
-            matplotlib.use("Agg", force=True)
-        except Exception:  # pragma: no cover - a backend already fixed by the caller
-            pass
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # imported when drawing: the rig package itself does not need matplotlib
 
     return plt
 
