@@ -191,7 +191,7 @@ def test_assemblies_do_not_depend_on_chunking_sample_count_or_threads():
 
     ev = T.fast_evaluator(T.linear_te(D, step_deg=2.0), spec)
     bounds = [(s, min(s + BLOCK, 1000)) for s in range(0, 1000, BLOCK)]
-    serial = T._concat(map_chunks(ev, spec, 3, bounds, workers=1))
+    serial = {"peak_to_peak": np.concatenate([p["peak_to_peak"] for p in map_chunks(ev, spec, 3, bounds, workers=1)])}
     assert np.array_equal(serial["peak_to_peak"], a.peak_to_peak)  # threads == one after another
     d = monte_carlo(D, spec, samples=1000, seed=4, step_deg=2.0)
     assert not np.array_equal(a.peak_to_peak, d.peak_to_peak)  # and the seed does matter

@@ -80,10 +80,10 @@ def parse_config(data: dict, path: Path | None = None) -> Config:
     )
 
 
-def load_config(path: str | Path | None, *, validate: bool = True) -> Config:
+def load_config(path: str | Path | None) -> Config:
     """Read a TOML config; ``None`` gives the paper's drive with no errors.
 
-    With ``validate`` (the default) every section is parsed now, not only ``[design]``
+    Every section is parsed now, not only ``[design]``
     (:func:`validate_config`), so that a misspelt key of ``[errors]``, ``[tolerances]`` or ``[rig]``
     is an error whichever command reads the file, never silently ignored by a command that
     does not use that section.
@@ -107,10 +107,7 @@ def load_config(path: str | Path | None, *, validate: bool = True) -> Config:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"config={str(path)!r}: not valid TOML ({exc})") from None
-    cfg = parse_config(data, path)
-    if validate:
-        validate_config(cfg)
-    return cfg
+    return validate_config(parse_config(data, path))
 
 
 def validate_config(cfg: Config) -> Config:

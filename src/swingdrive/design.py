@@ -173,11 +173,4 @@ class Design:
         return tuple(f.name for f in fields(cls))
 
 
-PAPER_DESIGN = None  # set below: the paper's example, built once and validated
-
-
-def _paper_design() -> Design:
-    return Design()
-
-
-PAPER_DESIGN = _paper_design()
+PAPER_DESIGN = Design()  # the paper's example drive (Wei 2020, sect. 5), built once and validated

@@ -29,12 +29,6 @@ CYCLE_SAMPLES = 2048  # phase samples per tooth cycle for curvature and clearanc
 # the harmonic law's ring tip curvature settles to 1e-4 relative at this density.
 
 
-def rot(angle):
-    """Rotation matrices ``Rot(angle)`` with shape ``angle.shape + (2, 2)``."""
-    c, s = np.cos(angle), np.sin(angle)
-    return np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], -2)
-
-
 def rotate(vec, angle):
     """Rotate 2-D vectors ``vec[..., 2]`` counter-clockwise by ``angle`` [rad] (broadcasting)."""
     vec = np.asarray(vec, dtype=float)
@@ -123,21 +117,6 @@ def relative_tangent(design, u, member: str):
     return dx - member_rate(design, member) * perp(x)
 
 
-def outward_normal(tangent, position):
-    """Unit normal to ``tangent``, oriented away from the axis (positive dot with ``position``).
-
-    The pitch curves of a valid design are star-shaped about ``O`` (the pin radius stays inside
-    ``(rc - l, rc + l)``), so "away from the axis" is a well-defined side everywhere.
-
-    Only valid where the curve is star-shaped about ``O`` (its polar angle monotonic); a ring
-    pitch curve with a hooked tooth is not, and there this picks the inner side. The profiles and
-    kinematics use :func:`pitch_normal`, which is right everywhere.
-    """
-    n = unit(perp(tangent))
-    flip = dot(n, position) < 0.0
-    return np.where(flip[..., None], -n, n)
-
-
 def pitch_normal(design, tangent, member: str):
     """Outward unit normal of a member's pitch curve, from its tangent ``dC/du`` (body or fixed frame).
 
@@ -146,7 +125,8 @@ def pitch_normal(design, tangent, member: str):
     ``c < 0``. The outward side of a closed curve is to the left of the tangent when it runs
     clockwise, so ``n = sign(c) J t / |t|``. This holds on the whole curve, including stretches
     where the polar angle runs backwards (a hooked ring tooth: a large swing on a ring with many
-    teeth), where the test "away from the axis" of :func:`outward_normal` picks the wrong side.
+    teeth), where the test "away from the axis" (a positive dot product with the position) would
+    pick the wrong side.
     The relative tangent never vanishes (it would need the rod to point at the axis,
     ``beta = 0`` or ``pi``), so ``n`` is defined everywhere.
     """

@@ -117,11 +117,6 @@ class ToleranceItem:
     def n_draws(self) -> int:
         return int(self.columns.shape[0])
 
-    @property
-    def n_uniform(self) -> int:
-        """Independent U(0, 1) variables per draw (for the Sobol design)."""
-        return self.n_draws * (2 if self.polar else 1)
-
 
 @dataclass(frozen=True)
 class ToleranceSpec:
@@ -685,16 +680,6 @@ def fast_evaluator(base: LinearTE, spec: ToleranceSpec) -> LinearTE:
     """``base`` scaled by the tolerances and permuted to the draw layout of ``spec``."""
     cols = spec.draw_columns
     return base.scaled(spec.scale()[cols], rows=cols)
-
-
-def _concat(parts):
-    out = {}
-    for key in parts[0]:
-        if parts[0][key] is None:
-            out[key] = None
-        else:
-            out[key] = np.concatenate([p[key] for p in parts], axis=0)
-    return out
 
 
 # --- results and statistics ------------------------------------------------------------------------

@@ -18,16 +18,6 @@ from swingdrive.exceptions import ConfigError
 ARCSEC_PER_DEG = 3600.0
 
 
-def _positive_int(text):
-    try:
-        v = int(text)
-    except ValueError:
-        raise ConfigError(f"{text!r}: must be a positive integer") from None
-    if v < 1:
-        raise ConfigError(f"{v}: must be a positive integer")
-    return v
-
-
 def _add_read_options(p):
     g = p.add_argument_group("reading the recording")
     g.add_argument("--format", dest="file_format", choices=("auto", "csv", "parquet"), default="auto", help="file format (default: from the name, checked against the content)")

@@ -1,8 +1,8 @@
 """Figures of the report (matplotlib; the caller picks the backend). Drawing only: every curve is a library result.
 
 The drive picture and the profile figure come from :mod:`swingdrive.plot.drawing`; the TE curves
-from :func:`swingdrive.plot.te_plots.plot_te`. The rig figures are :mod:`swingdrive.rig.plot`'s; the
-tolerance histogram and the Sobol bars are plain charts of the result's arrays.
+from :func:`swingdrive.plot.te_plots.plot_te`. The rig figures are :mod:`swingdrive.rig.plot`'s, the
+tolerance histogram and the Sobol bars :mod:`swingdrive.plot.tolerance_plots`'s.
 """
 
 from __future__ import annotations
@@ -11,7 +11,6 @@ import base64
 import io
 
 import matplotlib.pyplot as plt
-import numpy as np
 
 from swingdrive.te.study import GROUP_LABELS
 
@@ -66,42 +65,6 @@ def te_models_figure(results: dict, title: str):
         plot_te(res, ax, label=model, unit="arcsec")
     ax.legend(loc="upper right", fontsize=8)
     ax.set_title(title, fontsize=10)
-    fig.tight_layout()
-    return fig
-
-
-def histogram_figure(values_arcsec, title: str, xlabel: str, marks: dict | None = None):
-    """Histogram of a Monte-Carlo output, with optional vertical marks ``{label: value}``."""
-    fig, ax = plt.subplots(figsize=(8, 3.4))
-    v = np.asarray(values_arcsec, dtype=float)
-    v = v[np.isfinite(v)]
-    ax.hist(v, bins=min(60, max(10, int(np.sqrt(v.size)))), color="#4c72b0", alpha=0.8)
-    for k, (label, x) in enumerate((marks or {}).items()):
-        ax.axvline(x, color=f"C{k + 1}", lw=1.2, label=f"{label} = {x:.3g}")
-    if marks:
-        ax.legend(fontsize=8)
-    ax.set_xlabel(xlabel)
-    ax.set_ylabel("assemblies")
-    ax.set_title(title, fontsize=10)
-    ax.grid(True, lw=0.3)
-    fig.tight_layout()
-    return fig
-
-
-def bar_figure(names, first, total=None, title: str = "", ylabel: str = "index"):
-    """Grouped bars: first-order and (optionally) total-order indices per input."""
-    fig, ax = plt.subplots(figsize=(max(6, 0.7 * len(names) + 2), 3.6))
-    x = np.arange(len(names))
-    w = 0.4 if total is not None else 0.7
-    ax.bar(x - (w / 2 if total is not None else 0), first, w, label="first order S1")
-    if total is not None:
-        ax.bar(x + w / 2, total, w, label="total ST")
-        ax.legend(fontsize=8)
-    ax.set_xticks(x)
-    ax.set_xticklabels(names, rotation=30, ha="right", fontsize=8)
-    ax.set_ylabel(ylabel)
-    ax.set_title(title, fontsize=10)
-    ax.grid(True, axis="y", lw=0.3)
     fig.tight_layout()
     return fig
 

@@ -38,6 +38,7 @@ from fastapi.responses import FileResponse, JSONResponse, Response
 from fastapi.staticfiles import StaticFiles
 
 from swingdrive import __version__
+from swingdrive.analysis.tolerance import Cancelled as StudyCancelled  # the library's stop signal for a progress callback
 from swingdrive.cli.common import to_jsonable
 from swingdrive.config import parse_config
 from swingdrive.design import Design
@@ -179,10 +180,6 @@ def _curve(res, name, label):
 
 
 # --- the Monte-Carlo job ---------------------------------------------------------------------------
-
-
-class StudyCancelled(Exception):
-    """The page cancelled the study (raised from the progress callback of ``monte_carlo``)."""
 
 
 class StudyJob:
