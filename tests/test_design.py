@@ -17,7 +17,7 @@ from hypothesis import strategies as st
 
 from strategies import design_kwargs
 
-from swingdrive.cli.common import to_jsonable
+from swingdrive.io.jsonable import to_jsonable
 from swingdrive.config import loads_config
 from swingdrive.design import PAPER_DESIGN, Design
 from swingdrive.exceptions import ConfigError, DesignError

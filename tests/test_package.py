@@ -7,6 +7,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -43,3 +45,68 @@ def test_the_cli_entry_point_picks_agg():
     for out in (before, after):
         assert out.returncode == 0, out.stderr[-2000:]
         assert out.stdout.strip().lower() == "agg"
+
+
+# --- shared pieces, defined once --------------------------------------------------------------------
+
+def test_angle_constants_are_the_closed_forms():
+    import math
+
+    from swingdrive import constants as C
+
+    # 1 rad = 180/pi deg = 648000/pi arcsec (definition of the arc-second); exact to double rounding
+    assert C.ARCSEC_PER_RAD == pytest.approx(648000.0 / math.pi, rel=1e-15)
+    assert C.ARCSEC_PER_RAD * C.RAD_PER_ARCSEC == pytest.approx(1.0, rel=1e-15)
+    assert C.ARCSEC_PER_DEG * C.DEG_PER_ARCSEC == 1.0
+
+
+def test_no_module_defines_its_own_arcsec_factor_or_model_list():
+    # one definition each (swingdrive.constants): a second one is how "ARCSEC" came to mean three things
+    import ast
+
+    own = {"ARCSEC", "ARCSEC_PER_DEG", "ARCSEC_PER_RAD", "RAD_PER_ARCSEC", "DEG_PER_ARCSEC", "MODELS", "COMBINES"}
+    found = []
+    for path in (ROOT / "src" / "swingdrive").rglob("*.py"):
+        if path.name == "constants.py":
+            continue
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.Assign):
+                found += [f"{path.name}:{t.id}" for t in node.targets if isinstance(t, ast.Name) and t.id in own]
+    assert found == []
+
+
+def test_the_papers_error_table_parses_to_the_papers_error_set():
+    import numpy as np
+
+    from swingdrive import Design
+    from swingdrive.te import errors_from_table, paper_error_table, paper_errors
+
+    d = Design()
+    e = paper_errors(d)
+    # Wei 2020, sect. 5: every error 0.006 mm, every eccentricity at phase pi/3
+    assert np.allclose(e.wg_ecc, 0.006 * np.array([0.5, np.sqrt(3) / 2]), rtol=0, atol=1e-15)
+    assert np.all(e.rod_length == 0.006) and e.ring_form == 0.006 and e.wg_profile.constant == 0.006
+    assert np.array_equal(errors_from_table(paper_error_table(), d).to_vector(), e.to_vector())
+
+
+@pytest.mark.parametrize("value, real, integer", [
+    (1, True, True), (1.5, True, False), (2.0, True, False), (True, False, False), (False, False, False),
+    ("1", False, False), (None, False, False), (float("nan"), True, False),
+])
+def test_number_checks_refuse_bools_and_text(value, real, integer):
+    import numpy as np
+
+    from swingdrive.validation import is_integer, is_real
+
+    assert is_real(value) is real and is_integer(value) is integer
+    if real and not isinstance(value, bool):  # NumPy scalars are numbers like the built-in ones
+        assert is_real(np.float64(value)) and is_integer(np.int64(1))
+
+
+def test_check_choice_names_the_parameter_and_the_choices():
+    from swingdrive.exceptions import ConfigError
+    from swingdrive.validation import check_choice
+
+    assert check_choice("model", "exact", ("paper", "exact")) == "exact"
+    with pytest.raises(ConfigError, match=r"^model='exakt': choose one of paper, exact$"):
+        check_choice("model", "exakt", ("paper", "exact"))

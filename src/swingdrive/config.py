@@ -23,6 +23,7 @@ else:  # pragma: no cover
 
 from swingdrive.design import Design
 from swingdrive.exceptions import ConfigError
+from swingdrive.validation import is_integer, is_real
 
 SECTIONS = ("design", "errors", "tolerances", "rig")
 
@@ -38,7 +39,7 @@ def check_keys(table: dict, allowed, where: str) -> None:
 
 def require_number(value, where: str, *, unit: str = "", allow_negative: bool = True) -> float:
     """A finite real number, or :class:`ConfigError` naming ``where``."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
+    if not is_real(value):
         raise ConfigError(f"{where}={value!r}: must be a number{f' [{unit}]' if unit else ''}")
     value = float(value)
     if not math.isfinite(value):
@@ -155,7 +156,7 @@ def harmonic_entries(harmonics, where: str) -> list:
         hw = f"{where}[{k}]"
         h = as_table(h, hw)
         order = h.get("order")
-        if isinstance(order, bool) or not isinstance(order, int) or order < 1:
+        if not is_integer(order) or order < 1:
             raise ConfigError(f"{hw}.order={order!r}: must be a positive integer")
         out.append((hw, h, order))
     return out

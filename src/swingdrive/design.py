@@ -14,22 +14,22 @@ as the wave generator (default), or ``Zb = Zk + Zh`` with the ring turning the o
 from __future__ import annotations
 
 import math
-import numbers
 from dataclasses import dataclass, fields, asdict
 
 import numpy as np
 
 from swingdrive.exceptions import DesignError
 from swingdrive.motion import MOTION_LAWS
+from swingdrive.validation import is_integer, is_real
 
 RING_ROTATIONS = ("same", "opposite")
 
 
 def _require_int(name, value, minimum, rule):
     """An integer tooth count ``>= minimum`` (an integral float such as ``12.0`` is accepted)."""
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+    if not is_real(value):
         raise DesignError(f"{name}={value!r}: must be an integer tooth count")
-    if not isinstance(value, numbers.Integral):
+    if not is_integer(value):
         if not (math.isfinite(float(value)) and float(value).is_integer()):
             raise DesignError(f"{name}={value!r}: must be an integer tooth count")
     value = int(value)
@@ -39,7 +39,7 @@ def _require_int(name, value, minimum, rule):
 
 
 def _require_positive(name, value, unit):
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+    if not is_real(value):
         raise DesignError(f"{name}={value!r}: must be a number [{unit}]")
     value = float(value)
     if not math.isfinite(value) or value <= 0.0:

@@ -62,7 +62,9 @@ from swingdrive.analysis.tolerance import (
 )
 from swingdrive.config import require_number
 from swingdrive.analysis.defaults import DEFAULT_OPT_SAMPLES, DEFAULT_VERIFY_SAMPLES
+from swingdrive.constants import FIRST_ORDER_MODELS
 from swingdrive.exceptions import ConfigError
+from swingdrive.validation import is_real
 
 DEFAULT_BOUNDS_FACTOR = 10.0  # a tolerance may move a decade either way from the drawing's value
 AT_BOUND_RTOL = 0.05  # a group within 5 % of its loosest bound counts as released by the optimiser
@@ -183,12 +185,12 @@ def allocate(design, tolerances: ToleranceSpec | dict | None = None, *, spec_rad
     spec_rad = require_number(spec_rad, "spec", unit="rad", allow_negative=False)
     if spec_rad <= 0:
         raise ConfigError(f"spec={spec_rad:g} rad: the peak-to-peak TE budget must be positive")
-    if isinstance(yield_target, bool) or not isinstance(yield_target, (int, float)) or not 0.0 < yield_target < 1.0:
+    if not is_real(yield_target) or not 0.0 < yield_target < 1.0:
         raise ConfigError(f"yield={yield_target!r}: must lie strictly between 0 and 1")
     samples = _check_samples(samples)
     verify_samples = _check_samples(verify_samples, "verify_samples")
     seed = _check_seed(seed)
-    _choice("model", model, ("paper", "linear"))
+    _choice("model", model, FIRST_ORDER_MODELS)
     _choice("combine", combine, MC_COMBINES)
     bounds_factor = require_number(bounds_factor, "bounds_factor")
     if bounds_factor <= 1.0:

@@ -41,6 +41,7 @@ from swingdrive.analysis.tolerance import (
 )
 from swingdrive.analysis.defaults import DEFAULT_SOBOL_SAMPLES
 from swingdrive.exceptions import ConfigError
+from swingdrive.validation import is_integer
 from swingdrive.te.api import transmission_error
 from swingdrive.te.errors import ERROR_GROUPS, ERROR_KEYS, ErrorSet, paper_errors
 
@@ -182,13 +183,12 @@ def sobol_indices(design, tolerances: ToleranceSpec | dict | None = None, *, sam
     from SALib.analyze import sobol as sobol_analyze
     from SALib.sample import sobol as sobol_sample
 
-    if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 2 \
-            or samples & (samples - 1):
+    if not is_integer(samples) or samples < 2 or samples & (samples - 1):
         raise ConfigError(f"samples={samples!r}: must be a power of 2 >= 2 (the balance of the Sobol' sequence)")
     seed = _check_seed(seed)
     _check_confidence(confidence)
     _choice("metric", metric, METRICS)
-    if isinstance(resamples, bool) or not isinstance(resamples, (int, np.integer)) or resamples < 10:
+    if not is_integer(resamples) or resamples < 10:
         raise ConfigError(f"resamples={resamples!r}: must be an integer >= 10")
     spec = tolerances if isinstance(tolerances, ToleranceSpec) else tolerances_from_table(tolerances, design)
     names, groups = spec.uniform_layout()

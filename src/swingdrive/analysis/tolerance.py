@@ -67,6 +67,9 @@ from scipy import stats
 
 from swingdrive.config import as_table, check_keys, harmonic_entries, require_number
 from swingdrive.analysis.defaults import DEFAULT_SAMPLES
+from swingdrive.constants import DRIVE_COMBINES, FIRST_ORDER_MODELS, MC_STEP_DEG, MODELS
+from swingdrive.validation import check_choice as _choice
+from swingdrive.validation import is_integer, is_real
 from swingdrive.exceptions import ConfigError
 from swingdrive.te.api import influence_matrix, ring_revolution, transmission_error
 from swingdrive.te.combine import JAM_TOL_RAD
@@ -78,7 +81,7 @@ NORMAL_SIGMAS = 3.0  # a tolerance is +-3 sigma of a normal process: Cp = 1, 99.
 DEFAULT_TOLERANCE_MM = PAPER_ERROR_MM  # the paper's study condition (Wei 2020, sect. 5): 0.006 mm each
 DEFAULT_DISTRIBUTION = "normal"
 DEFAULT_COST = 1.0  # cost factor c_k [cost unit x mm]: all errors equally expensive unless told
-DEFAULT_STEP_DEG = 1.0  # [deg] WG step: 2160 points per ring revolution of the paper drive, ~180 per
+DEFAULT_STEP_DEG = MC_STEP_DEG  # [deg] WG step: 2160 points per ring revolution of the paper drive, ~180 per
 # ring tooth space, enough for peak-to-peak within 0.1 % of the 0.5 deg grid (the ~1/n^2 sampling loss)
 BLOCK = 256  # assemblies per random stream: the unit of reproducibility (chunks are whole blocks)
 DEFAULT_CHUNK_MIB = 16.0  # [MiB] per chunk (draws + metrics): ~25 000 assemblies, a task of ~0.2 s,
@@ -88,8 +91,8 @@ MAX_CHUNK = 16 * BLOCK  # assemblies per chunk at most (4096, ~25 ms of work): m
 PRODUCT_BLOCK_MIB = 1.5  # [MiB] buffer of one block of the big product: it stays in a core's L2 cache
 # (2 MiB here) between the product and the max/min reductions (measured on the paper drive, 2160 points:
 # ~90 rows take the reductions from 5.8 to 3.6 ms per 4096 assemblies, the product within 2 % of its peak)
-MODES = ("paper", "linear", "exact")
-MC_COMBINES = ("rigid", "loaded")
+MODES = MODELS
+MC_COMBINES = DRIVE_COMBINES
 
 _SCALAR_PARTS = {"wg_profile": ("constant", "harmonics"), "ring_profile": ("form", "radial", "pitch")}
 _ENTRY_KEYS_SCALAR = ("tolerance", "distribution", "cost")
@@ -532,7 +535,7 @@ def _grid(design, wg_angle, step_deg):
 def _check_orders(orders, n_phi):
     out = []
     for o in orders:
-        if isinstance(o, bool) or not isinstance(o, (int, np.integer)) or o < 1 or o > n_phi // 2:
+        if not is_integer(o) or o < 1 or o > n_phi // 2:
             raise ConfigError(f"orders: {o!r} is not an integer in [1, {n_phi // 2}] (per ring revolution, "
                               f"below the grid's Nyquist order)")
         out.append(int(o))
@@ -557,7 +560,7 @@ def linear_te(design, wg_angle=None, *, model: str = "linear", combine: str = "l
     wg_orders : sequence of int
         WG profile harmonic orders in the parameter vector.
     """
-    _choice("model", model, ("paper", "linear"))
+    _choice("model", model, FIRST_ORDER_MODELS)
     _choice("combine", combine, MC_COMBINES)
     phi, full_rev = _grid(design, wg_angle, step_deg)
     n_phi = phi.size
@@ -620,11 +623,6 @@ def _padded_indices(mask):
     return np.where(pad, order[:, :1], order)
 
 
-def _choice(name, value, choices):
-    if value not in choices:
-        raise ConfigError(f"{name}={value!r}: choose one of {', '.join(choices)}")
-
-
 # --- random streams and chunks -----------------------------------------------------------------
 def block_rng(seed: int, block: int) -> np.random.Generator:
     """The PCG64 stream of block ``block``: child ``block`` of ``SeedSequence(seed)``."""
@@ -663,8 +661,7 @@ def chunk_size(evaluator: LinearTE, chunk_mib: float = DEFAULT_CHUNK_MIB) -> int
     A chunk holds its draws, the small products and the metrics (``~8 (3 K + 2 n_orders + 16)``
     bytes per assembly); the big product runs through a fixed buffer (:attr:`LinearTE.block_rows`).
     """
-    if isinstance(chunk_mib, bool) or not isinstance(chunk_mib, (int, float)) or not np.isfinite(chunk_mib) \
-            or chunk_mib <= 0:
+    if not is_real(chunk_mib) or not np.isfinite(chunk_mib) or chunk_mib <= 0:
         raise ConfigError(f"chunk_mib={chunk_mib!r}: must be a positive number of MiB")
     per_assembly = 8 * (3 * evaluator.n_params + 2 * len(evaluator.orders) + 16)
     blocks = int(chunk_mib * 2**20 // (per_assembly * BLOCK))
@@ -927,7 +924,7 @@ def _check_spec(spec_rad):
 
 
 def _check_confidence(confidence):
-    if isinstance(confidence, bool) or not isinstance(confidence, (int, float)) or not 0.0 < confidence < 1.0:
+    if not is_real(confidence) or not 0.0 < confidence < 1.0:
         raise ConfigError(f"confidence={confidence!r}: must lie strictly between 0 and 1")
 
 
@@ -935,7 +932,7 @@ MAX_SAMPLES = 10**10  # assemblies: about a day at 1e5 per second on one machine
 
 
 def _check_samples(samples, name="samples"):
-    if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 1:
+    if not is_integer(samples) or samples < 1:
         raise ConfigError(f"{name}={samples!r}: must be an integer >= 1")
     if samples > MAX_SAMPLES:
         raise ConfigError(f"{name}={samples:.3g}: must be at most {MAX_SAMPLES:.0e} assemblies (split the run)")
@@ -943,7 +940,7 @@ def _check_samples(samples, name="samples"):
 
 
 def _check_seed(seed):
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+    if not is_integer(seed) or seed < 0:
         raise ConfigError(f"seed={seed!r}: must be an integer >= 0")
     return int(seed)
 

@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from swingdrive.exceptions import ConfigError
+from swingdrive.io.jsonable import to_jsonable  # noqa: F401  (re-exported: swingdrive.cli.common.to_jsonable)
 
 
 def add_config_argument(parser) -> None:
@@ -119,23 +120,6 @@ def positive_float(text: str, name: str, unit: str = "") -> float:
     if not (math.isfinite(value) and value > 0.0):
         raise ConfigError(f"{name}={text!r}: {rule}")
     return value
-
-
-def to_jsonable(obj):
-    if isinstance(obj, dict):
-        return {k: to_jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [to_jsonable(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return to_jsonable(obj.tolist())
-    if isinstance(obj, (np.floating, float)):
-        v = float(obj)
-        return v if math.isfinite(v) else None
-    if isinstance(obj, (np.integer,)):
-        return int(obj)
-    if isinstance(obj, np.bool_):
-        return bool(obj)
-    return obj
 
 
 def print_json(obj) -> None:

@@ -9,6 +9,7 @@ import socket
 import sys
 
 from swingdrive.cli.common import add_config_argument, positive_float, print_json
+from swingdrive.constants import COMBINES, MODELS, TE_STEP_DEG
 from swingdrive.exceptions import ConfigError
 
 SERVE_HOST = "127.0.0.1"  # the app has no authentication: it listens on the loopback interface only
@@ -67,10 +68,10 @@ def register(subparsers) -> None:
     p.add_argument("--out", default="report.html", help="HTML file to write (default report.html)")
     p.add_argument("--pdf", action="store_true", help="also write a PDF next to it (same name, .pdf)")
     p.add_argument("--recording", default=None, help="rig recording (CSV, CSV.gz, Parquet) to compare with")
-    p.add_argument("--model", choices=("paper", "linear", "exact"), default="linear", help="TE model (default linear)")
-    p.add_argument("--combine", choices=("single", "rigid", "loaded"), default="loaded", help="tooth combination (default loaded)")
+    p.add_argument("--model", choices=MODELS, default="linear", help="TE model (default linear)")
+    p.add_argument("--combine", choices=COMBINES, default="loaded", help="tooth combination (default loaded)")
     p.add_argument("--tooth", type=int, default=0, help="tooth followed with --combine single (default 0)")
-    p.add_argument("--step-deg", default="0.5", help="WG step of the TE curves [deg] (default 0.5)")
+    p.add_argument("--step-deg", default=f"{TE_STEP_DEG:g}", help=f"WG step of the TE curves [deg] (default {TE_STEP_DEG:g})")
     p.add_argument("--samples", type=int, default=None, help="Monte-Carlo assemblies (default 20000)")
     p.add_argument("--seed", type=int, default=None, help="seed of the Monte Carlo (default 0)")
     p.add_argument("--json", action="store_true", help="machine-readable summary on stdout")

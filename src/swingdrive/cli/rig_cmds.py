@@ -13,9 +13,8 @@ from __future__ import annotations
 import math
 
 from swingdrive.cli.common import bounded_number, out_path, plot_path, print_json, print_table
+from swingdrive.constants import ARCSEC_PER_DEG, DRIVE_COMBINES, FIRST_ORDER_MODELS, LINEAR_COMBINES, MODELS
 from swingdrive.exceptions import ConfigError
-
-ARCSEC_PER_DEG = 3600.0
 
 
 def _add_read_options(p):
@@ -309,8 +308,8 @@ def register(subparsers) -> None:
     s.add_argument("--out", required=True, metavar="FILE", help="recording to write (.csv, .csv.gz, .parquet)")
     s.add_argument("--format", dest="out_format", choices=("auto", "csv", "parquet"), default="auto")
     s.add_argument("--orders", default=None, help="instead of the model: a TE of known orders, ORDER:AMP_ARCSEC[:PHASE_DEG],...")
-    s.add_argument("--model", choices=("exact", "linear", "paper"), default="exact", help="TE model (exact)")
-    s.add_argument("--combine", choices=("loaded", "rigid"), default="loaded", help="how the teeth share the load (loaded)")
+    s.add_argument("--model", choices=MODELS, default="exact", help="TE model (exact)")
+    s.add_argument("--combine", choices=DRIVE_COMBINES, default="loaded", help="how the teeth share the load (loaded)")
     s.add_argument("--json", action="store_true")
     _add_sim_options(s)
     s.set_defaults(func=cmd_simulate)
@@ -318,8 +317,8 @@ def register(subparsers) -> None:
     c = sub.add_parser("compare", help="measured TE against the model of a config")
     c.add_argument("file")
     c.add_argument("--config", required=True, help="TOML config with the drive's [errors]")
-    c.add_argument("--model", choices=("exact", "linear", "paper"), default="exact")
-    c.add_argument("--combine", choices=("loaded", "rigid"), default="loaded")
+    c.add_argument("--model", choices=MODELS, default="exact")
+    c.add_argument("--combine", choices=DRIVE_COMBINES, default="loaded")
     c.add_argument("--no-align", action="store_true", help="do not shift the model to the best cross-correlation")
     c.add_argument("--max-shift-deg", type=float, default=None, help="largest alignment shift searched [deg of ring angle] (whole period)")
     c.add_argument("--output-accuracy-arcsec", type=bounded_number("--output-accuracy-arcsec", unit="arcsec", minimum=0), default=10.0, help="output encoder accuracy shaded in the plot [arcsec] (10)")
@@ -337,8 +336,8 @@ def register(subparsers) -> None:
     i.add_argument("--regularization", type=float, default=None, help="instead: Tikhonov lambda relative to the largest eigenvalue of J^T W J")
     i.add_argument("--input-accuracy-arcsec", type=bounded_number("--input-accuracy-arcsec", unit="arcsec", minimum=0), default=2.0, help="input encoder accuracy [arcsec] (2, Wei 2020)")
     i.add_argument("--output-accuracy-arcsec", type=bounded_number("--output-accuracy-arcsec", unit="arcsec", minimum=0), default=10.0, help="output encoder accuracy [arcsec] (10, Wei 2020)")
-    i.add_argument("--model", choices=("linear", "paper"), default="linear", help="influence coefficients from this model (linear)")
-    i.add_argument("--combine", choices=("loaded", "single"), default="loaded", help="teeth combination of the influence (loaded)")
+    i.add_argument("--model", choices=FIRST_ORDER_MODELS, default="linear", help="influence coefficients from this model (linear)")
+    i.add_argument("--combine", choices=LINEAR_COMBINES, default="loaded", help="teeth combination of the influence (loaded)")
     i.add_argument("--json", action="store_true")
     i.add_argument("--plot", default=None, metavar="FILE", help="figure of the estimates")
     _add_analysis_options(i)

@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from swingdrive.cli.common import add_config_argument, load_config_warned, out_path, parse_angle_list, plot_path, print_json, print_table, to_jsonable
+from swingdrive.constants import COMBINES, LINEAR_COMBINES, MC_STEP_DEG, MODELS, PAPER_STUDY_STEP_DEG, TE_STEP_DEG
 from swingdrive.exceptions import ConfigError
 
 
@@ -87,8 +88,8 @@ def cmd_paper(args) -> int:
 
     models = tuple(args.models.split(","))
     for m in models:
-        if m not in ("paper", "linear", "exact"):
-            raise ConfigError(f"--models={args.models!r}: {m!r} is not one of paper, linear, exact")
+        if m not in MODELS:
+            raise ConfigError(f"--models={args.models!r}: {m!r} is not one of {', '.join(MODELS)}")
     ring_revolution(PAPER_DESIGN, args.step_deg)  # a bad --step-deg is an error before any work starts
     out = Path(args.out)
     if out.exists() and not out.is_dir():
@@ -175,11 +176,11 @@ def cmd_verify(args) -> int:
 def register(sub) -> None:
     p = sub.add_parser("te", help="transmission error of a config over WG angles")
     add_config_argument(p)
-    p.add_argument("--model", choices=("paper", "linear", "exact"), default="linear")
-    p.add_argument("--combine", choices=("single", "rigid", "loaded"), default="loaded")
+    p.add_argument("--model", choices=MODELS, default="linear")
+    p.add_argument("--combine", choices=COMBINES, default="loaded")
     p.add_argument("--tooth", type=int, default=0, help="tooth followed with --combine single")
     p.add_argument("--wg-angle", default=None, help="comma-separated WG angles [deg]; default one ring revolution")
-    p.add_argument("--step-deg", type=float, default=0.5, help="WG step [deg] of the default grid")
+    p.add_argument("--step-deg", type=float, default=TE_STEP_DEG, help="WG step [deg] of the default grid")
     p.add_argument("--json", action="store_true", help="machine-readable output on stdout")
     p.add_argument("--csv", default=None, help="write the curve to this CSV file")
     p.add_argument("--plot", default=None, help="write a plot (PNG/SVG/PDF by extension)")
@@ -187,16 +188,16 @@ def register(sub) -> None:
 
     p = sub.add_parser("paper", help="the paper's study (Wei 2020, sect. 5): Fig. 6a-g, curves, summary")
     p.add_argument("--out", default="paper_study", help="output folder (created)")
-    p.add_argument("--models", default="paper,linear,exact", help="comma-separated models")
-    p.add_argument("--combine", choices=("single", "rigid", "loaded"), default="single")
-    p.add_argument("--step-deg", type=float, default=0.25)
+    p.add_argument("--models", default=",".join(MODELS), help="comma-separated models")
+    p.add_argument("--combine", choices=COMBINES, default="single")
+    p.add_argument("--step-deg", type=float, default=PAPER_STUDY_STEP_DEG)
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_paper)
 
     p = sub.add_parser("verify", help="model check: linear vs exact convergence, paper vs exact")
     add_config_argument(p)
-    p.add_argument("--combine", choices=("single", "loaded"), default="loaded")
-    p.add_argument("--step-deg", type=float, default=1.0)
+    p.add_argument("--combine", choices=LINEAR_COMBINES, default="loaded")
+    p.add_argument("--step-deg", type=float, default=MC_STEP_DEG)
     p.add_argument("--plot", default=None, help="log-log convergence plot file")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_verify)

@@ -9,9 +9,8 @@ import sys
 import numpy as np
 
 from swingdrive.cli.common import add_config_argument, load_config_warned, out_path, plot_path, print_json, print_table
+from swingdrive.constants import COMBINES, DRIVE_COMBINES, FIRST_ORDER_MODELS, MC_STEP_DEG, MODELS, RAD_PER_ARCSEC
 from swingdrive.exceptions import ConfigError
-
-ARCSEC = math.pi / 180.0 / 3600.0  # [rad] per arc-second
 
 
 def _spec_rad(value, name="--spec-arcsec"):
@@ -19,7 +18,7 @@ def _spec_rad(value, name="--spec-arcsec"):
         return None
     if not math.isfinite(value) or value <= 0:
         raise ConfigError(f"{name}={value:g}: the peak-to-peak TE budget must be a positive number of arc-seconds")
-    return value * ARCSEC
+    return value * RAD_PER_ARCSEC
 
 
 def _orders(text):
@@ -197,14 +196,14 @@ def cmd_allocate(args) -> int:
     return 0 if res.success else 1
 
 
-def _common(p, *, samples, model_default="linear", combine_default="loaded", models=("paper", "linear", "exact"),
-            combines=("rigid", "loaded")):
+def _common(p, *, samples, model_default="linear", combine_default="loaded", models=MODELS,
+            combines=DRIVE_COMBINES):
     add_config_argument(p)
     p.add_argument("--samples", type=_count, default=samples, help=f"assemblies, e.g. 20000 or 5e7 (default {samples})")
     p.add_argument("--seed", type=int, default=0, help="seed of the random streams (default 0)")
     p.add_argument("--model", choices=models, default=model_default)
     p.add_argument("--combine", choices=combines, default=combine_default)
-    p.add_argument("--step-deg", type=float, default=1.0, help="WG step [deg] over one ring revolution (default 1)")
+    p.add_argument("--step-deg", type=float, default=MC_STEP_DEG, help=f"WG step [deg] over one ring revolution (default {MC_STEP_DEG:g})")
     p.add_argument("--json", action="store_true", help="print JSON")
 
 
@@ -231,18 +230,18 @@ def register(subparsers) -> None:
     p.add_argument("--method", choices=("oat", "sobol"), default="sobol")
     p.add_argument("--samples", type=int, default=DEFAULT_SOBOL_SAMPLES, help="Sobol base samples, a power of 2")
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--model", choices=("paper", "linear", "exact"), default=None,
+    p.add_argument("--model", choices=MODELS, default=None,
                    help="default: paper for oat (the paper's curves), linear for sobol")
-    p.add_argument("--combine", choices=("single", "rigid", "loaded"), default=None,
+    p.add_argument("--combine", choices=COMBINES, default=None,
                    help="default: single for oat, loaded for sobol")
     p.add_argument("--metric", choices=("peak_to_peak", "max_abs", "rms", "mean"), default="peak_to_peak")
-    p.add_argument("--step-deg", type=float, default=1.0, help="WG step [deg] (default 1)")
+    p.add_argument("--step-deg", type=float, default=MC_STEP_DEG, help=f"WG step [deg] (default {MC_STEP_DEG:g})")
     p.add_argument("--plot", default=None, metavar="FILE", help="bar chart (PNG)")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_sensitivity)
 
     p = subparsers.add_parser("allocate", help="cheapest tolerances meeting a TE budget at a yield")
-    _common(p, samples=DEFAULT_OPT_SAMPLES, models=("paper", "linear"))
+    _common(p, samples=DEFAULT_OPT_SAMPLES, models=FIRST_ORDER_MODELS)
     p.add_argument("--spec-arcsec", type=float, required=True, help="peak-to-peak TE budget [arcsec]")
     p.add_argument("--yield", dest="yield_", type=float, required=True, help="required fraction of drives, in (0, 1)")
     p.add_argument("--verify-samples", type=int, default=DEFAULT_VERIFY_SAMPLES)

@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-ARCSEC_PER_RAD = 180.0 / math.pi * 3600.0
+from swingdrive.constants import ARCSEC_PER_RAD
 
 
 def plot_tolerance_distribution(result, spec_rad: float | None = None, fig=None):

@@ -28,8 +28,6 @@ from swingdrive.report import data as D
 from swingdrive.report import figures as F
 from swingdrive.report import sections_opt as OPT
 
-ARCSEC = 3600.0
-
 
 @dataclass
 class Section:

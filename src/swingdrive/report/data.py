@@ -12,10 +12,11 @@ from pathlib import Path
 import numpy as np
 
 from swingdrive.config import Config, load_config
+from swingdrive.constants import MODELS
 from swingdrive.te import ERROR_GROUPS, errors_from_table, paper_errors, transmission_error
+from swingdrive.te.api import DEFAULT_STEP_DEG  # the library default (ReportOptions reads it from here)
 
-COMPARED_MODELS = ("paper", "linear", "exact")  # the three models of MODEL.md sect. 6, overlaid on the combined curve
-DEFAULT_STEP_DEG = 0.5  # WG step [deg]: the library default, 360 points per ring tooth of the paper drive
+COMPARED_MODELS = MODELS  # the three models of MODEL.md sect. 6, overlaid on the combined curve
 
 
 def as_config(config) -> Config:

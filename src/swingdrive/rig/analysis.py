@@ -55,6 +55,8 @@ import numpy as np
 from swingdrive.design import PAPER_DESIGN, Design
 from swingdrive.exceptions import ConfigError, DataError
 from swingdrive.rig.io import ReadOptions, Recording, RepairReport, open_recording
+from swingdrive.validation import is_real
+from swingdrive.constants import ARCSEC_PER_DEG
 
 RATIO_TOLERANCE = 0.02  # the measured input/output ratio must match the design's within 2 %: the
 # largest TE of the paper's drive (~0.05 deg) moves it by far less over one output revolution
@@ -65,7 +67,6 @@ RESOLVED_GAIN = 0.9  # orders whose resampling gain is below this are reported a
 TRACE_SECONDS = 1.0  # the raw TE kept for the time plot (Wei 2020, Fig. 10 shows one second)
 TRACE_REVOLUTIONS = 12  # revolutions kept for the overlay plot
 DEFAULT_TOP_ORDERS = 8  # strongest orders listed beside the expected ones
-ARCSEC_PER_DEG = 3600.0
 
 
 def te_from_angles(input_deg, output_deg, signed_ratio: float, input_direction: float = 1.0):
@@ -659,7 +660,8 @@ def analyze_recording(
         Unusable data (see :mod:`swingdrive.rig.io`), a ratio that does not match the design, less
         than one whole output revolution, gaps that leave an angle without data.
     """
-    if bins_per_rev is not None and (isinstance(bins_per_rev, bool) or int(bins_per_rev) != bins_per_rev or not 8 <= bins_per_rev <= MAX_BINS_PER_REV):
+    if bins_per_rev is not None and (not is_real(bins_per_rev) or not float(bins_per_rev).is_integer()
+                                     or not 8 <= bins_per_rev <= MAX_BINS_PER_REV):
         raise ConfigError(f"bins_per_rev={bins_per_rev!r}: must be an integer from 8 to {MAX_BINS_PER_REV}")
     acc = _Accumulator(recording, design, bins_per_rev)
     for chunk in recording.chunks(progress=progress, desc="rig analyze"):

@@ -49,6 +49,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from swingdrive.exceptions import ConfigError
+from swingdrive.validation import is_real
 
 PRIOR_MM = 0.01  # prior scale of every error [mm]: the errors of a machined drive are micrometres
 # (the paper studies 0.006 mm); the data overrides this wherever it carries information.
@@ -331,7 +332,7 @@ def identify_errors(analysis, design, *, groups=None, prior_mm: float = PRIOR_MM
     if not (isinstance(prior_mm, (int, float)) and math.isfinite(prior_mm) and prior_mm > 0):
         raise ConfigError(f"prior_mm={prior_mm!r}: must be a positive number [mm]")
     for name, value in (("input_accuracy_arcsec", input_accuracy_arcsec), ("output_accuracy_arcsec", output_accuracy_arcsec)):
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not (math.isfinite(value) and value >= 0):
+        if not is_real(value) or not (math.isfinite(value) and value >= 0):
             raise ConfigError(f"{name}={value!r}: must be a finite number >= 0 [arcsec]")
     if groups is not None and len(groups) == 0:
         raise ConfigError("groups=[]: give at least one error group (None: all)")

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-ARCSEC_PER_DEG = 3600.0
+from swingdrive.constants import ARCSEC_PER_DEG
 
 
 def _plt():

@@ -35,8 +35,9 @@ import pyarrow.csv as pacsv
 import pyarrow.parquet as pq
 
 from swingdrive.exceptions import ConfigError
+from swingdrive.validation import is_real
+from swingdrive.constants import DEG_PER_ARCSEC
 
-ARCSEC = 1.0 / 3600.0  # [deg]
 DEFAULT_CHUNK_ROWS = 1 << 20  # rows generated at a time: memory stays flat for 1e7-row files
 MAX_ROWS = 10**9  # rows of one recording: ~60 GB of CSV and ~25 min to write; a larger count is a typo
 INPUT_ACCURACY_ARCSEC = 2.0  # Wei 2020, sect. 6: input angle sensor +-2"
@@ -73,7 +74,7 @@ class EncoderModel:
     def __post_init__(self):
         for name in ("lines", "counts_per_line", "harmonics"):
             v = getattr(self, name)
-            if isinstance(v, bool) or int(v) != v or v < (0 if name == "harmonics" else 1):
+            if not is_real(v) or not float(v).is_integer() or v < (0 if name == "harmonics" else 1):
                 raise ConfigError(f"{name}={v!r}: must be a positive integer")
         for name in ("accuracy_arcsec", "noise_arcsec"):
             v = getattr(self, name)
@@ -140,7 +141,7 @@ class VirtualRig:
     def __post_init__(self):
         def finite(name, positive=False):
             v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or (positive and v <= 0):
+            if not is_real(v) or not math.isfinite(v) or (positive and v <= 0):
                 rule = "a positive finite number" if positive else "a finite number"
                 raise ConfigError(f"{name}={v!r}: must be {rule}")
 
@@ -191,7 +192,7 @@ def encoder_error(accuracy_arcsec: float, harmonics: int, rng: np.random.Generat
     ph = rng.uniform(0.0, 2.0 * np.pi, harmonics)
     grid = np.radians(np.arange(0.0, 360.0, 0.05))
     peak = np.max(np.abs(np.sin(np.outer(grid, h) + ph) @ amp))
-    scale = accuracy_arcsec * ARCSEC / peak
+    scale = accuracy_arcsec * DEG_PER_ARCSEC / peak
 
     def err(deg):
         x = np.radians(np.asarray(deg, float))
@@ -296,8 +297,8 @@ def simulate(te_function: Callable, signed_ratio: float, rig: VirtualRig = Virtu
             phi -= omega * rig.ripple_fraction / w_rip * (np.cos(w_rip * t) - 1.0)
         te = np.degrees(te_function(np.radians(phi)))
         eta = phi / signed_ratio + d * s * te
-        noise_in = rng_in.standard_normal(n.size) * (rig.input_encoder.noise_arcsec * ARCSEC)
-        noise_out = rng_out.standard_normal(n.size) * (rig.output_encoder.noise_arcsec * ARCSEC)
+        noise_in = rng_in.standard_normal(n.size) * (rig.input_encoder.noise_arcsec * DEG_PER_ARCSEC)
+        noise_out = rng_out.standard_normal(n.size) * (rig.output_encoder.noise_arcsec * DEG_PER_ARCSEC)
         shaft_in = phi - rig.input_zero_deg
         read_in = shaft_in + e_in(shaft_in) + noise_in
         shaft_out = eta - rig.output_zero_deg

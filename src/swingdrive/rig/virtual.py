@@ -37,6 +37,7 @@ from swingdrive.config import check_keys, require_number
 from swingdrive.exceptions import ConfigError
 from swingdrive.rig.analysis import hunting_revolutions
 from swingdrive.rig.synth import EncoderModel, VirtualRig, periodic_te
+from swingdrive.validation import is_integer
 
 RIG_KEYS = (
     "speed_rpm", "duration_s", "sample_rate_hz", "ripple_fraction", "ripple_hz",
@@ -64,7 +65,7 @@ def rig_from_options(table: dict | None, options: dict | None = None) -> Virtual
         if key == "angles":
             values[key] = value
         elif key in ("input_lines", "output_lines", "counts_per_line", "counter_bits", "seed"):
-            if isinstance(value, bool) or not isinstance(value, int):
+            if not is_integer(value):
                 raise ConfigError(f"[rig].{key}={value!r}: must be an integer")
             values[key] = value
         else:

@@ -8,6 +8,7 @@ from swingdrive.te.errors import (
     ErrorSet,
     WGProfileError,
     errors_from_table,
+    paper_error_table,
     paper_errors,
     parameter_groups,
     parameter_names,
@@ -17,6 +18,6 @@ from swingdrive.te.combine import COMBINES
 
 __all__ = [
     "COMBINES", "ERROR_GROUPS", "ErrorSet", "Influence", "MODELS", "TEResult", "WGProfileError",
-    "errors_from_table", "influence_matrix", "paper_errors", "parameter_groups", "parameter_names",
+    "errors_from_table", "influence_matrix", "paper_error_table", "paper_errors", "parameter_groups", "parameter_names",
     "ring_revolution", "transmission_error",
 ]

@@ -13,13 +13,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from swingdrive.exceptions import ConfigError
-from swingdrive.te.combine import COMBINES, combine_teeth, loaded_weights
+from swingdrive.constants import COMBINES, FIRST_ORDER_MODELS, LINEAR_COMBINES, MODELS, TE_STEP_DEG
+from swingdrive.te.combine import combine_teeth, loaded_weights
 from swingdrive.te.errors import ErrorSet, parameter_groups, parameter_names
 from swingdrive.te.first_order import first_order_coefficients
+from swingdrive.validation import check_choice, is_integer
 
-MODELS = ("paper", "linear", "exact")
-DEFAULT_STEP_DEG = 0.5  # WG step [deg]: 4320 points per ring revolution of the paper drive, which
-# resolves the 12 ring-tooth peaks with ~360 points each.
+DEFAULT_STEP_DEG = TE_STEP_DEG  # WG step [deg]: 4320 points per ring revolution of the paper drive, which
+# resolves the 12 ring-tooth peaks with ~360 points each (swingdrive.constants).
 
 
 def ring_revolution(design, step_deg: float = DEFAULT_STEP_DEG) -> np.ndarray:
@@ -94,14 +95,9 @@ class TEResult:
         }
 
 
-def _check_choice(name, value, choices):
-    if value not in choices:
-        raise ConfigError(f"{name}={value!r}: choose one of {', '.join(choices)}")
-
-
 def _teeth_for(design, combine, tooth):
     if combine == "single":
-        if isinstance(tooth, bool) or not isinstance(tooth, (int, np.integer)) or not 0 <= tooth < design.movable_teeth:
+        if not is_integer(tooth) or not 0 <= tooth < design.movable_teeth:
             raise ConfigError(f"tooth={tooth!r}: must be an integer in [0, {design.movable_teeth - 1}]")
         return np.array([int(tooth)])
     return np.arange(design.movable_teeth)
@@ -135,8 +131,8 @@ def transmission_error(design, errors: ErrorSet | None = None, wg_angle=None, *,
     step_deg : float
         WG step [deg] of the default grid.
     """
-    _check_choice("model", model, MODELS)
-    _check_choice("combine", combine, COMBINES)
+    check_choice("model", model, MODELS)
+    check_choice("combine", combine, COMBINES)
     errors = ErrorSet.zero(design) if errors is None else errors
     phi = ring_revolution(design, step_deg) if wg_angle is None else np.atleast_1d(np.asarray(wg_angle, dtype=float))
     if not np.all(np.isfinite(phi)):
@@ -175,8 +171,8 @@ def influence_matrix(design, wg_angle=None, *, model: str = "linear", combine: s
     Only the linear combinations exist as a matrix: ``single`` and ``loaded`` (with the ideal
     drive's weights); ``rigid`` takes a maximum and is evaluated per assembly instead.
     """
-    _check_choice("model", model, ("paper", "linear"))
-    _check_choice("combine", combine, ("single", "loaded"))
+    check_choice("model", model, FIRST_ORDER_MODELS)
+    check_choice("combine", combine, LINEAR_COMBINES)
     phi = ring_revolution(design, step_deg) if wg_angle is None else np.atleast_1d(np.asarray(wg_angle, dtype=float))
     teeth = _teeth_for(design, combine, tooth)
     c = first_order_coefficients(design, phi, teeth, model)

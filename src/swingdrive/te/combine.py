@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
-COMBINES = ("single", "rigid", "loaded")
+from swingdrive.constants import COMBINES
 JAM_TOL_RAD = 1e-9  # [rad] ~0.2 milli-arcsec: numerical noise of the exact solver, far below any tolerance
 
 

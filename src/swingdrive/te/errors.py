@@ -304,11 +304,20 @@ def paper_errors(design, group: str | None = None) -> ErrorSet:
     0.006 mm for each of form, radial and pitch; the WG profile error is a constant normal
     deviation, the paper's reading of "the change in the normal direction".
     """
-    e, ph = PAPER_ERROR_MM, math.radians(PAPER_PHASE_DEG)
-    vec = e * np.array([math.cos(ph), math.sin(ph)])
-    zb, zk = design.movable_teeth, design.ring_teeth
-    full = ErrorSet(
-        vec.copy(), WGProfileError(constant=e), np.tile(vec, (zb, 1)), np.full(zb, e), vec.copy(), e,
-        np.full(zk, e), np.full(zk, e),
-    )
+    full = errors_from_table(paper_error_table(), design)
     return full if group is None else full.only(group)
+
+
+def paper_error_table() -> dict:
+    """The paper's study conditions (Wei 2020, sect. 5) as an ``[errors]`` table [mm, deg].
+
+    The one definition of the paper's error set: :func:`paper_errors` parses it, the web app
+    fills its form with it.
+    """
+    e, p = PAPER_ERROR_MM, PAPER_PHASE_DEG
+    return {
+        "wg_eccentricity": {"magnitude": e, "phase_deg": p}, "wg_profile": e,
+        "rod_eccentricity": {"magnitude": e, "phase_deg": p}, "rod_length": e,
+        "ring_eccentricity": {"magnitude": e, "phase_deg": p},
+        "ring_profile": {"form": e, "radial": e, "pitch": e},
+    }

@@ -42,13 +42,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from swingdrive.geometry import dot, rotate, unit
+from swingdrive.constants import FIRST_ORDER_MODELS
 from swingdrive.kinematics import MeshState, mesh_state
 from swingdrive.te.errors import ErrorSet, parameter_count
 
 DWELL_FRACTION = 0.15  # |OT| / max|OT| below which a tooth is "at a dwell": there 1/OT amplifies any
 # error more than ~7x its mid-stroke value, and the first-order models stop being meaningful.
 
-MODELS_FIRST_ORDER = ("paper", "linear")
+MODELS_FIRST_ORDER = FIRST_ORDER_MODELS
 
 
 def ring_space(design, phase, teeth):

@@ -19,8 +19,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from swingdrive.constants import MC_STEP_DEG, MODELS, PAPER_STUDY_STEP_DEG
 from swingdrive.te.api import ring_revolution, transmission_error
-from swingdrive.te.errors import ERROR_GROUPS, ErrorSet, paper_errors
+from swingdrive.te.errors import ERROR_GROUPS, PAPER_ERROR_MM, PAPER_PHASE_DEG, ErrorSet, paper_errors
 
 GROUP_LABELS = {
     "wg_profile": "WG tooth profile error (Fig. 6a)",
@@ -80,7 +81,7 @@ class PaperStudy:
 
     def to_dict(self) -> dict:
         return {
-            "conditions": {"error_mm": 0.006, "phase_deg": 60.0, "combine": self.combine, "design": "paper (Wei 2020, sect. 5)"},
+            "conditions": {"error_mm": PAPER_ERROR_MM, "phase_deg": PAPER_PHASE_DEG, "combine": self.combine, "design": "paper (Wei 2020, sect. 5)"},
             "summary": self.rows,
             "ranking": self.ranking,
             "facts": self.facts,
@@ -88,7 +89,7 @@ class PaperStudy:
         }
 
 
-def paper_study(design=None, *, models=("paper", "linear", "exact"), combine: str = "single", step_deg: float = 0.25,
+def paper_study(design=None, *, models=MODELS, combine: str = "single", step_deg: float = PAPER_STUDY_STEP_DEG,
                 tooth: int = 0) -> PaperStudy:
     """Reproduce Wei 2020, Fig. 6a-g, and measure the stated facts (see module docstring)."""
     from swingdrive.design import PAPER_DESIGN
@@ -169,8 +170,8 @@ def _normalised(err: ErrorSet, size: float) -> ErrorSet:
     return err.scaled(size / scale) if scale > 0 else err
 
 
-def verify(design, errors: ErrorSet | None = None, *, sizes_mm=None, step_deg: float = 1.0, combine: str = "loaded",
-           reference_mm: float = 0.006) -> Verification:
+def verify(design, errors: ErrorSet | None = None, *, sizes_mm=None, step_deg: float = MC_STEP_DEG, combine: str = "loaded",
+           reference_mm: float = PAPER_ERROR_MM) -> Verification:
     """Linear vs exact as the error size grows; paper vs exact per error type.
 
     Each error group of ``errors`` (default: the paper's conditions) is scaled so that its largest

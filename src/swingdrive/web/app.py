@@ -39,11 +39,13 @@ from fastapi.staticfiles import StaticFiles
 
 from swingdrive import __version__
 from swingdrive.analysis.tolerance import Cancelled as StudyCancelled  # the library's stop signal for a progress callback
-from swingdrive.cli.common import to_jsonable
 from swingdrive.config import parse_config
+from swingdrive.constants import ARCSEC_PER_RAD, COMBINES, DRIVE_COMBINES, MODELS
 from swingdrive.design import Design
+from swingdrive.io.jsonable import to_jsonable
 from swingdrive.exceptions import ConfigError, SwingdriveError
 from swingdrive.report import data as D
+from swingdrive.validation import check_choice as _choice, is_integer, is_real
 
 STATIC = Path(__file__).with_name("static")
 DRAWING_FRAMES = 180  # frames of the animation over one WG revolution: 2 deg steps, smooth at 30 fps
@@ -54,7 +56,6 @@ MAX_CURVE_POINTS = 4000  # points sent per curve; the page draws them as one SVG
 MAX_STUDY_SAMPLES = 2_000_000  # about a minute of the fast Monte Carlo: a study the page can still wait for
 MAX_EXACT_SAMPLES = 2_000  # the exact model solves every assembly (~0.2 s each)
 HISTOGRAM_BINS = 40
-ARCSEC_PER_RAD = 180.0 / math.pi * 3600.0
 
 
 # --- request parsing and errors -------------------------------------------------------------------
@@ -132,15 +133,9 @@ def options_of(body) -> dict:
     return coerce(opts)
 
 
-def _choice(name, value, choices):
-    if value not in choices:
-        raise ConfigError(f"{name}={value!r}: choose one of {', '.join(map(str, choices))}")
-    return value
-
-
 def _int_option(opts, name, default, lo, hi):
     v = opts.get(name, default)
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or (isinstance(v, float) and not v.is_integer()):
+    if not is_real(v) or not (is_integer(v) or float(v).is_integer()):
         raise ConfigError(f"{name}={v!r}: must be an integer from {lo} to {hi}")
     v = int(v)
     if not lo <= v <= hi:
@@ -150,15 +145,15 @@ def _int_option(opts, name, default, lo, hi):
 
 def _float_option(opts, name, default, lo, hi, unit=""):
     v = opts.get(name, default)
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or not lo <= v <= hi:
+    if not is_real(v) or not math.isfinite(v) or not lo <= v <= hi:
         raise ConfigError(f"{name}={v!r}: must be a number from {lo:g} to {hi:g}{f' {unit}' if unit else ''}")
     return float(v)
 
 
 def _te_options(opts) -> dict:
     return {
-        "model": _choice("model", opts.get("model", "linear"), ("paper", "linear", "exact")),
-        "combine": _choice("combine", opts.get("combine", "loaded"), ("single", "rigid", "loaded")),
+        "model": _choice("model", opts.get("model", "linear"), MODELS),
+        "combine": _choice("combine", opts.get("combine", "loaded"), COMBINES),
         "tooth": _int_option(opts, "tooth", 0, 0, 10_000),
         "step_deg": _float_option(opts, "step_deg", WEB_STEP_DEG, 0.05, 30.0, "deg"),
     }
@@ -326,17 +321,11 @@ def create_app(workdir: str | Path | None = None) -> FastAPI:
     def defaults():
         """The paper's drive and study conditions, to fill the form."""
         from swingdrive.analysis.tolerance import default_tolerance_table
-        from swingdrive.te.errors import PAPER_ERROR_MM, PAPER_PHASE_DEG
+        from swingdrive.te.errors import paper_error_table
 
-        e, p = PAPER_ERROR_MM, PAPER_PHASE_DEG
         return ok({
             "design": Design().to_dict(),
-            "errors": {
-                "wg_eccentricity": {"magnitude": e, "phase_deg": p}, "wg_profile": e,
-                "rod_eccentricity": {"magnitude": e, "phase_deg": p}, "rod_length": e,
-                "ring_eccentricity": {"magnitude": e, "phase_deg": p},
-                "ring_profile": {"form": e, "radial": e, "pitch": e},
-            },
+            "errors": paper_error_table(),
             "tolerances": default_tolerance_table(),
             "choices": {"motion_law": list(_motion_laws()), "ring_rotation": ["same", "opposite"]},
             "features": {"study": True, "rig": True},  # every part of the library is always there (the page's API keeps the field)
@@ -430,10 +419,10 @@ def create_app(workdir: str | Path | None = None) -> FastAPI:
     def study_start(body: Any = Body(None)):
         cfg = config_of(body)
         opts = options_of(body)
-        model = _choice("model", opts.get("model", "linear"), ("paper", "linear", "exact"))
+        model = _choice("model", opts.get("model", "linear"), MODELS)
         o = {
             "model": model,
-            "combine": _choice("combine", opts.get("combine", "loaded"), ("loaded", "rigid")),
+            "combine": _choice("combine", opts.get("combine", "loaded"), DRIVE_COMBINES),
             "samples": _int_option(opts, "samples", 2000, 1, MAX_EXACT_SAMPLES if model == "exact" else MAX_STUDY_SAMPLES),
             "seed": _int_option(opts, "seed", 0, 0, 2**63 - 1),
         }
