@@ -7,6 +7,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -110,3 +111,58 @@ def test_check_choice_names_the_parameter_and_the_choices():
     assert check_choice("model", "exact", ("paper", "exact")) == "exact"
     with pytest.raises(ConfigError, match=r"^model='exakt': choose one of paper, exact$"):
         check_choice("model", "exakt", ("paper", "exact"))
+
+
+# --- the README's Python section ---------------------------------------------------------------------
+
+def _readme_python_block() -> str:
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    section = text.split("\n## Python\n", 1)[1].split("\n## ", 1)[0]
+    return section.split("```python\n", 1)[1].split("```", 1)[0]
+
+
+def test_readme_python_section_runs_as_written(tmp_path):
+    # the README's code is what a notebook user copies: it must run, and print the three figures it promises
+    code = _readme_python_block()
+    environ = {**os.environ, "PYTHONPATH": str(ROOT / "src"), "MPLBACKEND": "Agg"}
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=environ, cwd=tmp_path,
+                         timeout=600)
+    assert out.returncode == 0, out.stderr[-3000:]
+    lines = out.stdout.splitlines()
+    assert len(lines) == 3 and lines[0].startswith("TE peak-to-peak") and "arcsec" in lines[2], out.stdout
+    assert (tmp_path / "run.parquet").is_file()
+
+
+def test_package_top_exposes_the_entry_points_lazily():
+    # the names a notebook user looks for are at the top, and importing the package does not load SciPy,
+    # Matplotlib or the analyses (the CLI's start-up time rests on it)
+    out = _python(
+        "import sys, swingdrive as sd\n"
+        "heavy = [m for m in ('scipy', 'matplotlib', 'swingdrive.te', 'swingdrive.analysis.tolerance') if m in sys.modules]\n"
+        "names = ['Design', 'load_config', 'transmission_error', 'monte_carlo', 'analyze_file', 'compare_with_model',\n"
+        "         'identify_errors', 'sobol_indices', 'allocate', 'build_report']\n"
+        "missing = [n for n in names if n not in dir(sd) or not callable(getattr(sd, n))]\n"
+        "print(heavy, missing)\n")
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.strip() == "[] []"
+
+
+def test_result_objects_plot_and_give_plain_values():
+    import json
+
+    import swingdrive as sd
+
+    d = sd.Design()
+    te = sd.transmission_error(d, sd.paper_errors(d), step_deg=2.0)
+    ax = te.plot()
+    # the drawn curve is the result's TE in arcsec (gaps where invalid), against the ring angle in degrees
+    x, y = ax.lines[0].get_data()
+    assert np.allclose(x, np.degrees(te.ring_angle))
+    assert np.allclose(y[te.valid], te.te[te.valid] * 180 / np.pi * 3600) and np.all(np.isnan(y[~te.valid]))
+    mc = sd.monte_carlo(d, None, samples=512, seed=0, step_deg=6.0)
+    fig = mc.plot()
+    assert fig.axes  # histogram and CDF
+    dd = mc.to_dict()
+    json.dumps(dd, allow_nan=False)  # plain values only
+    assert dd["samples"] == 512 and dd["summary"] == mc.summary()
+    assert d.plot(20.0).axes

@@ -165,7 +165,17 @@ class Design:
         b = self.beta0 + self.swing_coefficient
         return math.sqrt(rc**2 + l**2 - 2.0 * rc * l * math.cos(b))
 
+    def plot(self, wg_angle_deg: float = 0.0, ax=None):
+        """Draw the assembled drive at WG angle ``wg_angle_deg`` [deg]; returns the Figure.
+
+        See :func:`swingdrive.plot.drawing.plot_drive` (rollers, rods, both profiles, contact normals).
+        """
+        from swingdrive.plot.drawing import plot_drive
+
+        return plot_drive(self, math.radians(wg_angle_deg), ax)
+
     def to_dict(self) -> dict:
+        """The dimensions as plain values (the ``[design]`` table of a config: mm, rad, counts)."""
         return asdict(self)
 
     @classmethod

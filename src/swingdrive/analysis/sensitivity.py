@@ -60,6 +60,12 @@ class OATResult:
     peak_to_peak: np.ndarray
     curves: dict = field(default_factory=dict)  # group -> TEResult (for plotting)
 
+    def plot(self, fig=None):
+        """Bar chart of the max |TE| [deg] per error group; returns the Figure (:func:`~swingdrive.plot.tolerance_plots.plot_oat`)."""
+        from swingdrive.plot.tolerance_plots import plot_oat
+
+        return plot_oat(self, fig=fig)
+
     def to_dict(self) -> dict:
         return {
             "method": "oat",
@@ -135,6 +141,12 @@ class SobolResult:
     ST: np.ndarray
     ST_conf: np.ndarray
     variance: float  # variance of the metric [rad^2]
+
+    def plot(self, fig=None):
+        """Bars of S1 and ST per error group with their intervals; returns the Figure (:func:`~swingdrive.plot.tolerance_plots.plot_sobol`)."""
+        from swingdrive.plot.tolerance_plots import plot_sobol
+
+        return plot_sobol(self, fig=fig)
 
     def to_dict(self) -> dict:
         return {

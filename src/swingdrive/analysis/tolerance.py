@@ -749,6 +749,20 @@ class ToleranceResult:
                               f"pass spec_rad={spec_rad:g} to monte_carlo")
         return _wilson(self.stats.within, self.stats.n, confidence)
 
+    def plot(self, spec_rad: float | None = None, fig=None):
+        """Histogram and CDF of the peak-to-peak TE [arcsec], with the budget ``spec_rad`` [rad] if given.
+
+        Returns the matplotlib Figure (:func:`swingdrive.plot.tolerance_plots.plot_tolerance_distribution`).
+        """
+        from swingdrive.plot.tolerance_plots import plot_tolerance_distribution
+
+        return plot_tolerance_distribution(self, spec_rad=spec_rad, fig=fig)
+
+    def to_dict(self, spec_rad: float | None = None) -> dict:
+        """The settings of the run and its :meth:`summary` (statistics in degrees), as plain values."""
+        return {"model": self.model, "combine": self.combine, "samples": self.samples, "seed": self.seed,
+                "orders": list(self.orders), "streamed": self.streamed, "summary": self.summary(spec_rad)}
+
     def summary(self, spec_rad: float | None = None, confidence: float = DEFAULT_CONFIDENCE) -> dict:
         """Statistics in degrees: ``{"samples", "peak_to_peak_deg": {...}, "max_abs_deg": {...}, ...}``.
 

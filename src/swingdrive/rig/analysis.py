@@ -256,6 +256,15 @@ class RigAnalysis:
         self.amplitude_at(order)
         return float(self.phase_deg[int(round(order * self.period_revs))])
 
+    def plot(self, path=None):
+        """TE against time, synchronous average and order spectrum [arcsec]; saved to ``path`` if given.
+
+        Returns the Figure (:func:`swingdrive.rig.plot.plot_analysis`).
+        """
+        from swingdrive.rig.plot import plot_analysis
+
+        return plot_analysis(self, path)
+
     def to_dict(self) -> dict:
         d = {
             "source": self.source,

@@ -47,6 +47,12 @@ class Comparison:
     period_revs: int
     paper_max_diff_deg: float = PAPER_MAX_DIFF_DEG
 
+    def plot(self, path=None):
+        """Measured and model TE [arcsec] and their difference; saved to ``path`` if given. Returns the Figure."""
+        from swingdrive.rig.plot import plot_comparison
+
+        return plot_comparison(self, path)
+
     def to_dict(self) -> dict:
         return {
             "model": self.model,

@@ -184,6 +184,12 @@ class Identification:
                              "unit": "um", "identifiable": bool(self.identifiable[k])})
         return rows
 
+    def plot(self, path=None):
+        """The identified errors [mm] with their 1-sigma bars; saved to ``path`` if given. Returns the Figure."""
+        from swingdrive.rig.plot import plot_identification
+
+        return plot_identification(self, path)
+
     def to_dict(self) -> dict:
         return {
             "model": self.model,

@@ -77,7 +77,17 @@ class TEResult:
         v = self.te[self.valid]
         return float(np.abs(v).max()) if v.size else float("nan")
 
+    def plot(self, ax=None, *, unit: str = "arcsec", label: str | None = None):
+        """Draw the TE [arcsec, or ``unit="deg"``] against the ring angle [deg]; returns the Axes.
+
+        Masked points (dwell points, unsolved points) are gaps. See :func:`swingdrive.plot.te_plots.plot_te`.
+        """
+        from swingdrive.plot.te_plots import plot_te
+
+        return plot_te(self, ax, label=label, unit=unit)
+
     def to_dict(self) -> dict:
+        """Plain values: ``model``, ``combine`` and one entry per WG angle (angles [deg], TE [deg] and [arcsec])."""
         return {
             "model": self.model,
             "combine": self.combine,
