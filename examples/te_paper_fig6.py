@@ -16,7 +16,7 @@ for ax, group in zip(axes.ravel(), GROUP_LABELS):
     ax.set_title(GROUP_LABELS[group], fontsize=9)
 axes[0, 0].legend(fontsize=8)
 axes.ravel()[-1].axis("off")
-fig.suptitle("Printed model (Wei 2020, eqs 1-27) vs exact contact solution, errors 0.006 mm")
+fig.suptitle("Printed model (Wei 2020, eqs (1)-(27)) vs exact contact solution, errors 0.006 mm")
 fig.tight_layout()
 fig.savefig("te_paper_fig6.png", dpi=110)
 print("wrote te_paper_fig6.png")

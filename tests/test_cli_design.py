@@ -70,7 +70,7 @@ def test_kinematics_json_points(capsys):
     assert p108["phase_deg"] == pytest.approx(0.0, abs=1e-9)
     assert p108["i_H"] is None and p108["i_K"] is None and p108["dwell"] is True
     for p in (p0, p30, p150):
-        assert p["i_H"] * p["i_K"] == pytest.approx(6.0, rel=1e-9)  # eqs 23-24
+        assert p["i_H"] * p["i_K"] == pytest.approx(6.0, rel=1e-9)  # Wei 2020, eqs (23)-(24)
         assert len(p["O1"]) == len(p["M"]) == len(p["N"]) == len(p["n_H"]) == len(p["n_K"]) == 2
     assert p150["interval"] == "lift" and p30["interval"] == "return"  # u = 84 deg, u = -156 deg = 204 deg
     assert p30["cycle_phase_deg"] == pytest.approx(204.0)

@@ -1,6 +1,6 @@
 """Kinematics of the ideal drive: contact geometry, moment arms, instantaneous ratios.
 
-Truth tests: i_H * i_K = s i off the dwell points (Wei 2020, eqs 23-24; MODEL.md sect. 4), i_H
+Truth tests: i_H * i_K = s i off the dwell points (Wei 2020, eqs (23)-(24); MODEL.md sect. 4), i_H
 against its closed form 1/(Zh A m'(u)) (equal normal velocities at the WG contact), the normals
 against finite-difference relative velocities, and the signs of the moment arms from power flow.
 """
@@ -33,7 +33,7 @@ def design(request):
 
 
 def test_ratio_product_equals_the_drive_ratio(design):
-    # Eqs 23-24: i_H i_K = omega_H / omega_K = s i at every non-dwell point, every tooth.
+    # Wei 2020, eqs (23)-(24): i_H i_K = omega_H / omega_K = s i at every non-dwell point, every tooth.
     # Rounding: the arms carry ~1e-14 mm absolute error, so near a dwell point the relative error
     # of the product is ~1e-14 / min(|OR|, |OT|); the tolerance allows that.
     s = mesh_state(design, PHI)

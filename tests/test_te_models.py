@@ -63,7 +63,7 @@ def test_exact_converges_to_linear_with_slope_two(group):
 
 def test_uniform_pitch_error_rotates_the_ring_as_a_whole():
     """Every ring space turned back by the same arc P: the ring leads by exactly P / rho_p at every
-    point of every tooth, lift and return (the limit case of Wei 2020, eq. 14)."""
+    point of every tooth, lift and return (the limit case of Wei 2020, eq. (14))."""
     p = 0.01  # mm
     e = replace(ErrorSet.zero(D), ring_pitch=np.full(D.ring_teeth, p))
     expected = p / D.pitch_radius
@@ -79,7 +79,7 @@ def test_uniform_pitch_error_rotates_the_ring_as_a_whole():
 
 def test_constant_wg_profile_error_matches_paper_case_at_mid_lift():
     """A constant normal deviation w of the WG: at mid-lift (u = pi/2) every model gives
-    w |O2V| / (|O2U| |OT|) to first order (Wei 2020, eqs 25-27 with dE_H = w)."""
+    w |O2V| / (|O2U| |OT|) to first order (Wei 2020, eqs (25)-(27) with dE_H = w)."""
     w = 1e-3  # mm
     e = replace(ErrorSet.zero(D), wg_profile=WGProfileError(constant=w))
     phi = np.array([math.pi / 4.0])  # tooth 0 at u = Zh * phi = pi / 2
@@ -116,7 +116,7 @@ def test_ring_eccentricity_turns_with_the_ring():
 
 
 def test_linear_and_paper_differ_where_the_printed_signs_are_wrong():
-    """The printed eq. (25) adds the swing-rod projections with the WG sign; the linearised contact
+    """The printed Wei 2020, eq. (25) adds the swing-rod projections with the WG sign; the linearised contact
     subtracts them, and the exact solution sides with the linear model."""
     e = paper_errors(D, "rod_length")
     ex, vx, _ = per_tooth_te(D, e, PHI, [0], "exact")

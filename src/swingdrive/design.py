@@ -159,7 +159,7 @@ class Design:
     def pitch_radius(self) -> float:
         """Reference radius for ring pitch errors [mm]: |OO1| at mid-swing ``beta0 + A``.
 
-        A cumulative pitch error ``P_k`` [mm] is an arc on this circle (Wei 2020, eq. 14).
+        A cumulative pitch error ``P_k`` [mm] is an arc on this circle (Wei 2020, eq. (14)).
         """
         rc, l = self.distribution_radius, self.rod_length
         b = self.beta0 + self.swing_coefficient

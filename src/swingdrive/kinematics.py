@@ -6,8 +6,8 @@ the pin ``O1``, the contact points ``M`` (wave generator) and ``N`` (ring), the 
 
     OR  = O1 x n_H,   O2U = (O1 - O2) x n_H,   OT = O1 x n_K,   O2V = (O1 - O2) x n_K
 
-(2-D cross products; Wei 2020, eqs 19-22 give their magnitudes) and the instantaneous ratios
-``i_H = O2U / OR`` and ``i_K = OT / O2V`` (Wei 2020, eqs 23-24). The signed version follows from
+(2-D cross products; Wei 2020, eqs (19)-(22) give their magnitudes) and the instantaneous ratios
+``i_H = O2U / OR`` and ``i_K = OT / O2V`` (Wei 2020, eqs (23)-(24)). The signed version follows from
 equal normal velocities at each contact: ``omega_H OR = omega_B O2U`` and
 ``omega_B O2V = omega_K OT``, hence ``i_H i_K = omega_H / omega_K = s i`` at every point where the
 moment arms ``OR`` and ``OT`` do not vanish. They vanish at the dwell points ``u = 0, pi``, where
@@ -16,7 +16,7 @@ returned as ``inf``/``nan``-free values with ``dwell`` flags, and callers mask t
 
 Pressure angles are the angles between the contact normal and the velocity of the driven point:
 the pin ``O1`` (velocity along ``J (O1 - O2)``) at the WG mesh, the ring point ``N`` (velocity along
-``J N``) at the ring mesh. ``gamma_1`` of Wei 2020, eqs 13-14 is the ring-mesh pressure angle.
+``J N``) at the ring mesh. ``gamma_1`` of Wei 2020, eqs (13)-(14) is the ring-mesh pressure angle.
 """
 
 from __future__ import annotations
@@ -78,13 +78,13 @@ class MeshState:
 
     @property
     def i_H(self):
-        """First-stage instantaneous ratio ``O2U / OR`` (Wei 2020, eq. 23); ``nan`` at dwell points."""
+        """First-stage instantaneous ratio ``O2U / OR`` (Wei 2020, eq. (23)); ``nan`` at dwell points."""
         with np.errstate(divide="ignore", invalid="ignore"):
             return np.where(self.dwell, np.nan, self.O2U / self.OR)
 
     @property
     def i_K(self):
-        """Second-stage instantaneous ratio ``OT / O2V`` (Wei 2020, eq. 24); ``nan`` at dwell points."""
+        """Second-stage instantaneous ratio ``OT / O2V`` (Wei 2020, eq. (24)); ``nan`` at dwell points."""
         with np.errstate(divide="ignore", invalid="ignore"):
             return np.where(self.dwell, np.nan, self.OT / self.O2V)
 

@@ -163,7 +163,7 @@ def cmd_verify(args) -> int:
     rows = [[g] + [f"{math.degrees(x) * 3600:.2e}" for x in d] + [f"{ver.slopes[g]:.2f}" if ver.slopes[g] else "-"]
             for g, d in ver.linear_vs_exact.items()]
     print_table(rows, ["error"] + [f"{s:.0e}" for s in sizes] + ["slope"])
-    print("\npaper (eqs 1-27 as printed) vs exact, each error group scaled so that its largest parameter is 0.006 mm:")
+    print("\npaper (Wei 2020, eqs (1)-(27) as printed) vs exact, each error group scaled so that its largest parameter is 0.006 mm:")
     rows = [[g, f"{v['exact_peak_to_peak_deg'] * 3600:.2f}", f"{(v['paper_peak_to_peak_deg'] or 0) * 3600:.2f}",
              f"{(v['max_abs_difference_deg'] or 0) * 3600:.2f}",
              f"{v['correlation']:.3f}" if v["correlation"] is not None else "-",

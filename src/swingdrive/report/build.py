@@ -175,7 +175,7 @@ def section_te(cfg, errors, from_file: bool, opts: ReportOptions) -> Section:
         f"model is not valid (dwell points) are gaps. One ring revolution, WG step {opts.step_deg:g} deg.</p>"
         + table(rows, heads) + figure_html(fig1, "TE of each error alone and of all together.")
         + "<h3>Model comparison</h3>" + table(mrows, ["model"] + heads[1:])
-        + figure_html(fig2, "Combined TE: paper (eqs 25-27 as printed), linear (signed first order), exact (Newton).")
+        + figure_html(fig2, "Combined TE: paper (Wei 2020, eqs (25)-(27) as printed), linear (signed first order), exact (Newton).")
     )
     sec.figures += [("TE per error", fig1), ("TE per model", fig2)]
     sec.lines = [f"errors: {origin}", f"model {opts.model}, {what}"] + _lines_of(rows, heads) + [""] + _lines_of(mrows, ["model"] + heads[1:])

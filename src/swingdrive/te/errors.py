@@ -1,18 +1,18 @@
 """The six component errors of Wei 2020, sect. 3, as one validated set (MODEL.md sect. 5).
 
-| error                    | field            | frame and meaning                                              |
-|--------------------------|------------------|----------------------------------------------------------------|
-| WG eccentricity (eq. 2)  | ``wg_ecc``       | profile centre offset [mm], WG body frame (turns with the WG)  |
-| WG profile error         | ``wg_profile``   | normal deviation ``w_H(psi)`` [mm] at WG body angle ``psi``,   |
-|                          |                  | positive = material added                                      |
-| swing-rod eccentricity   | ``rod_ecc``      | pivot ``j`` offset [mm], fixed (separator) frame (eq. 5)       |
-| swing-rod length (eq. 7) | ``rod_length``   | rod ``j`` longer by ``dl_j`` [mm]                              |
-| ring eccentricity (17)   | ``ring_ecc``     | profile centre offset [mm], ring body frame                    |
-| ring profile (13-15)     | ``ring_form``,   | form error ``e_delta`` [mm] (normal, all spaces), radial error |
-|                          | ``ring_radial``, | ``R_k`` [mm] (space ``k`` moved radially inward) and cumulative|
-|                          | ``ring_pitch``   | pitch error ``P_k`` [mm] (arc on the pitch circle, space ``k`` |
-|                          |                  | turned against the rotation), all positive = material added on |
-|                          |                  | the contacting flank                                           |
+| error                                  | field            | frame and meaning                                                    |
+|----------------------------------------|------------------|----------------------------------------------------------------------|
+| WG eccentricity (Wei 2020, eq. (2))    | ``wg_ecc``       | profile centre offset [mm], WG body frame (turns with the WG)        |
+| WG profile error                       | ``wg_profile``   | normal deviation ``w_H(psi)`` [mm] at WG body angle ``psi``,         |
+|                                        |                  | positive = material added                                            |
+| swing-rod eccentricity                 | ``rod_ecc``      | pivot ``j`` offset [mm], fixed (separator) frame (Wei 2020, eq. (5)) |
+| swing-rod length (Wei 2020, eq. (7))   | ``rod_length``   | rod ``j`` longer by ``dl_j`` [mm]                                    |
+| ring eccentricity (Wei 2020, eq. (17)) | ``ring_ecc``     | profile centre offset [mm], ring body frame                          |
+| ring profile (Wei 2020, eqs (13)-(15)) | ``ring_form``,   | form error ``e_delta`` [mm] (normal, all spaces), radial error       |
+|                                        | ``ring_radial``, | ``R_k`` [mm] (space ``k`` moved radially inward) and cumulative      |
+|                                        | ``ring_pitch``   | pitch error ``P_k`` [mm] (arc on the pitch circle, space ``k``       |
+|                                        |                  | turned against the rotation), all positive = material added on       |
+|                                        |                  | the contacting flank                                                 |
 
 The ``[errors]`` TOML table takes magnitudes in mm and phases in degrees; the phase of an
 eccentricity is the direction of the offset vector in its frame. Every per-rod and per-space entry

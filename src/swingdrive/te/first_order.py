@@ -1,4 +1,4 @@
-"""First-order TE models: ``paper`` (Wei 2020, eqs 1-27 as printed) and ``linear`` (consistent signs).
+"""First-order TE models: ``paper`` (Wei 2020, eqs (1)-(27) as printed) and ``linear`` (consistent signs).
 
 Both models say that each tooth's TE is a linear combination of the component errors, with
 coefficients fixed by the ideal mesh state (:mod:`swingdrive.kinematics`). This module computes
@@ -16,16 +16,16 @@ in a Monte Carlo, is then a matrix product.
 
 (the ring turned by ``deta`` moves its contact point by ``deta J N``, of normal component ``OT``).
 ``w_K`` is the ring material added along the normal: the form error ``e_delta``, the radial error
-``R_k (e_r . n_K)`` (Wei 2020, eq. 13) and the pitch error, a rotation of space ``k`` by
+``R_k (e_r . n_K)`` (Wei 2020, eq. (13)) and the pitch error, a rotation of space ``k`` by
 ``-s P_k / rho_p`` which gives ``TE = P_k / rho_p`` exactly (``rho_p``: :attr:`Design.pitch_radius`).
 The TE of the tooth is ``s deta`` (positive = output leads, MODEL.md sect. 2).
 
-``paper`` follows eqs (1)-(27): every error projected on ``MO1`` or ``O1N``, the projections added
-(eqs 3, 8, 12, 15, 18), converted with the unsigned distances:
-``TE = (dE_H + dE_BH) |O2V| / (|O2U| |OT|) + (dE_BK + dE_K) / |OT|`` (eqs 25-27 with eq. 24).
-Read literally, eq. (5) turns the swing-rod eccentricity with the WG angle ``delta`` and eq. (10)
+``paper`` follows Wei 2020, eqs (1)-(27): every error projected on ``MO1`` or ``O1N``, the projections added
+(Wei 2020, eqs (3), (8), (12), (15), (18)), converted with the unsigned distances:
+``TE = (dE_H + dE_BH) |O2V| / (|O2U| |OT|) + (dE_BK + dE_K) / |OT|`` (Wei 2020, eqs (25)-(27) with eq. (24)).
+Read literally, Wei 2020, eq. (5) turns the swing-rod eccentricity with the WG angle ``delta`` and eq. (10)
 swaps sine and cosine and turns it with the ring angle ``eta``; both are implemented as printed.
-Comparing the two models shows where the printed superposition is wrong: the rod terms enter eq. (25)
+Comparing the two models shows where the printed superposition is wrong: the rod terms enter Wei 2020, eq. (25)
 with the sign of the WG terms, where the contact condition above gives them the opposite sign, and
 the unsigned distances cannot give the change of sign between lift and return flanks.
 
@@ -170,7 +170,7 @@ def first_order_coefficients(design, wg_angle, teeth=None, model: str = "linear"
     e_rod = unit(st.O1 - st.O2)
     n_h_body = rotate(st.n_H, -phi)  # n_H seen in the WG body frame
     n_k_body = rotate(st.n_K, -eta)  # n_K seen in the ring body frame
-    radial_proj = dot(unit(st.N), st.n_K)  # e_r . n_K = sin(gamma_1), eq. (13)
+    radial_proj = dot(unit(st.N), st.n_K)  # e_r . n_K = sin(gamma_1), Wei 2020, eq. (13)
     m_body = rotate(st.M, -phi)
     psi = np.mod(np.arctan2(m_body[..., 1], m_body[..., 0]), 2.0 * np.pi)
     if model == "linear":
@@ -187,12 +187,12 @@ def first_order_coefficients(design, wg_angle, teeth=None, model: str = "linear"
         n_k_swapped = np.stack([st.n_K[..., 1], st.n_K[..., 0]], -1)
         wg_ecc = a[..., None] * n_h_body
         wg_profile = a
-        rod_ecc = a[..., None] * rotate(st.n_H, -phi) + c[..., None] * rotate(n_k_swapped, -eta)  # eqs (5), (10)
-        rod_length = a * dot(e_rod, st.n_H) + c * dot(e_rod, st.n_K)  # eqs (6)-(7), (11)
-        ring_ecc = c[..., None] * n_k_body  # eqs (16)-(17)
-        ring_form = c  # e_delta, eq. (15)
-        ring_radial = c * np.abs(radial_proj)  # R sin(gamma_1), eq. (13)
-        ring_pitch = c * np.sqrt(np.clip(1.0 - radial_proj**2, 0.0, 1.0))  # P cos(gamma_1), eq. (14)
+        rod_ecc = a[..., None] * rotate(st.n_H, -phi) + c[..., None] * rotate(n_k_swapped, -eta)  # Wei 2020, eqs (5), (10)
+        rod_length = a * dot(e_rod, st.n_H) + c * dot(e_rod, st.n_K)  # Wei 2020, eqs (6)-(7), (11)
+        ring_ecc = c[..., None] * n_k_body  # Wei 2020, eqs (16)-(17)
+        ring_form = c  # e_delta, Wei 2020, eq. (15)
+        ring_radial = c * np.abs(radial_proj)  # R sin(gamma_1), Wei 2020, eq. (13)
+        ring_pitch = c * np.sqrt(np.clip(1.0 - radial_proj**2, 0.0, 1.0))  # P cos(gamma_1), Wei 2020, eq. (14)
     return Coefficients(
         model, st, valid, psi, ring_space(design, st.phase, st.teeth), wg_ecc, wg_profile, rod_ecc, rod_length,
         ring_ecc, ring_form, ring_radial, ring_pitch,
