@@ -9,7 +9,7 @@ mailed as it is. The PDF (matplotlib ``PdfPages``, no external tool) holds a tex
 tables and one page per figure.
 
 Nothing here computes the model: sections call the library (see :mod:`swingdrive.report.data`),
-and a section whose library part is not installed is replaced by a note saying so.
+and a section the config has nothing for (no ``[tolerances]``) is replaced by a note saying so.
 """
 
 from __future__ import annotations
