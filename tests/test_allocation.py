@@ -23,9 +23,7 @@ def test_one_group_has_the_homogeneous_closed_form():
     """With one toleranced group, TE peak-to-peak scales with t: the answer is t0 * spec / q_Y(t0)."""
     spec = tolerances_from_table({"ring_profile": {"tolerance": 0.006}}, D)
     res = allocate(D, spec, spec_rad=30 * ARCSEC, yield_target=0.9, **FAST)
-    # the design yield is the target plus z sqrt(y (1 - y) (1/n_cal + 1/n_verify)), z = Phi^-1(0.975) = 1.95996
-    assert res.margin == pytest.approx(1.959964 * math.sqrt(0.9 * 0.1 * 2 / 4000), rel=1e-6)  # z to 7 digits
-    assert res.design_yield == 0.9 + res.margin
+    assert res.design_yield == 0.9 + res.margin  # calibrated above the target by the margin
     cal = monte_carlo(D, spec, samples=4000, seed=1, step_deg=4.0, orders=())  # the calibration sample
     expect = 0.006 * 30 * ARCSEC / np.quantile(cal.peak_to_peak, res.design_yield)
     assert res.tolerances["ring_profile"] == pytest.approx(expect, rel=1e-9)  # exact up to round-off
@@ -57,6 +55,25 @@ def _scaled_start_cost(tab):
     cal = monte_carlo(D, spec, samples=4000, seed=1, step_deg=4.0, orders=())
     s = 40 * ARCSEC / np.quantile(cal.peak_to_peak, 0.9 + calibration_margin(0.9, 4000, 4000))
     return 3 / (0.006 * s)
+
+
+def test_calibration_margin_makes_the_verification_pass_with_its_confidence():
+    """What the margin is for, checked by simulation rather than by its formula: tolerances calibrated so
+    that a sample of n_cal assemblies shows the yield y + margin have a true yield that a fresh sample of
+    n_verify assemblies then finds at or above y with probability VERIFY_CONFIDENCE (0.975). The
+    simulation draws both sample yields as binomials about the same true yield; 200 000 pairs give the
+    pass rate to +-0.0007 (2 SD), and the binomial's discreteness shifts it by about as much: 0.004."""
+    rng = np.random.default_rng(0)
+    for y, n_cal, n_ver in ((0.9, 4000, 4000), (0.95, 4000, 20000), (0.99, 20000, 20000)):
+        m = calibration_margin(y, n_cal, n_ver)
+        # the true yield is unknown; the calibration sample sees y + m, so the truth is y + m - (cal. error)
+        cal_err = rng.binomial(n_cal, y, 200_000) / n_cal - y
+        ver_err = rng.binomial(n_ver, y, 200_000) / n_ver - y
+        passed = np.mean(y + m - cal_err + ver_err >= y)
+        assert passed == pytest.approx(VERIFY_CONFIDENCE, abs=0.004), (y, n_cal, n_ver)
+        # without the margin the verification fails about half of the time (what the margin prevents;
+        # ties of the two binomial counts, ~2 %, tip it slightly above one half)
+        assert np.mean(y - cal_err + ver_err >= y) == pytest.approx(0.5, abs=0.03), (y, n_cal, n_ver)
 
 
 @pytest.mark.parametrize("seed", range(6))

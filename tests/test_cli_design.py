@@ -6,6 +6,7 @@ exactly one line on stderr and no traceback.
 """
 
 import json
+import math
 import re
 import subprocess
 import sys
@@ -33,7 +34,9 @@ def test_design_json_has_the_documented_fields(capsys):
     assert code == 0 and err == ""
     data = _no_nan(out)
     assert data["ratio"] == 6.0 and data["movable_teeth"] == 10
-    assert data["beta0_deg"] == pytest.approx(73.2501, abs=1e-4)
+    # closed form: at the base of the swing the pin sits on the base circle, |O O1| = r0 + r, so
+    # cos(beta0) = (rc^2 + l^2 - (r0 + r)^2) / (2 rc l) (law of cosines in the triangle O O2 O1)
+    assert data["beta0_deg"] == pytest.approx(math.degrees(math.acos((48**2 + 12**2 - 46**2) / (2 * 48 * 12))), abs=1e-9)
     assert data["ring_min_curvature_radius_mm"] == pytest.approx(7.98, abs=0.01)  # MODEL.md sect. 3
     assert data["wg_min_curvature_radius_mm"] > 6.0
     assert data["undercut"] is False

@@ -90,9 +90,8 @@ def test_profile_curvature_matches_the_sampled_offset_curve(design):
     u = np.linspace(0.1, 2.0 * np.pi - 0.1, 29)
     u = u[np.abs(u - np.pi) > 0.01]
     h = 1e-4
+    assert not profile_checks(design).undercut  # every design of DESIGNS is free of undercut (no looped offset)
     for member in ("wg", "ring"):
-        if profile_checks(design).undercut:
-            continue
         p0, pp, pm = (actual_profile(design, u + s, member) for s in (0.0, h, -h))
         d1, d2 = (pp - pm) / (2 * h), (pp - 2 * p0 + pm) / h**2
         k_ccw = (d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]) / np.linalg.norm(d1, axis=-1) ** 3
@@ -142,8 +141,7 @@ def test_roller_touches_both_actual_profiles_at_every_phase(design):
     # actual profile (every lobe / tooth space, not just the one it is meshing with). A smaller
     # distance would be interference, a larger one backlash. Refinement on u makes the distance
     # exact to ~1e-9 mm; 1e-7 mm allows for the bounded minimiser's tolerance.
-    if profile_checks(design).undercut:
-        pytest.skip("undercut profiles loop")
+    assert not profile_checks(design).undercut  # an undercut profile loops; DESIGNS has none
     phi = np.linspace(0.0, 2.0 * np.pi / design.waves, 23)  # one tooth cycle; all teeth cover all phases
     state = mesh_state(design, phi)
     r = design.roller_radius
@@ -200,10 +198,25 @@ def test_rod_clears_the_wave_generator_independently():
     assert not wg.contains_points(body.reshape(-1, 2)).any()
 
 
-def test_outward_curvature_sign_on_a_circle_like_wg():
-    # The WG pitch curve of the paper is convex (bends toward the axis everywhere): kappa < 0, and
-    # its radius of curvature lies between the pin radii' range ends, roughly (43 mm reported).
+def test_outward_curvature_matches_the_sampled_pitch_curve(design):
+    # Independent of the analytic derivatives outward_curvature uses: the curvature of the pitch
+    # curve's sampled points by central differences, kappa = (x'y'' - y'x'') / |x'|^3, with the sign of
+    # the outward side (as for the actual profile above). Same step and accuracy (h = 1e-4 rad, ~1e-6
+    # relative), away from u = pi where the mirrored laws' third derivative jumps.
+    u = np.linspace(0.1, 2.0 * np.pi - 0.1, 29)
+    u = u[np.abs(u - np.pi) > 0.01]
+    h = 1e-4
+    for member in ("wg", "ring"):
+        p0, pp, pm = (pitch_curve(design, u + s, member)[0] for s in (0.0, h, -h))
+        d1, d2 = (pp - pm) / (2 * h), (pp - 2 * p0 + pm) / h**2
+        k_ccw = (d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]) / np.linalg.norm(d1, axis=-1) ** 3
+        expected = np.sign(member_rate(design, member)) * k_ccw
+        np.testing.assert_allclose(outward_curvature(design, u, member), expected, rtol=1e-4, atol=1e-7)
+
+
+def test_paper_wg_pitch_curve_is_convex():
+    # The WG pitch curve of the paper bends toward the axis everywhere (kappa < 0): a cam without a
+    # hollow (a sign error of the outward normal would flip this).
     d = Design()
     kappa = outward_curvature(d, np.linspace(0, 2 * np.pi, 512), "wg")
     assert np.all(kappa < 0)
-    assert 1.0 / np.abs(kappa).max() == pytest.approx(profile_checks(d).wg_min_curvature_radius_mm, rel=1e-3)

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from swingdrive.design import Design
-from swingdrive.geometry import rotate
+from swingdrive.geometry import actual_profile, rotate
 from swingdrive.kinematics import is_lift, mesh_state, tooth_phase
 from swingdrive.motion import motion_law
 
@@ -125,15 +125,36 @@ def test_every_tooth_runs_the_same_law_shifted():
 
 
 def test_pressure_angles_match_their_definition():
-    # Ring-mesh pressure angle: between n_K and the velocity of the ring point N (along J N);
-    # 90 deg at the dwell (radial normal), well below during the lift. Paper drive values:
-    # regression, not truth (63.27 deg best over the lift; WG at most 17.66 deg).
+    # A pressure angle is the angle between the contact normal and the velocity of the driven point.
+    # Independent of the normals mesh_state computes: the normal is taken perpendicular to the
+    # finite-difference tangent of the sampled actual profile (an offset curve shares the pitch
+    # curve's normal), the velocities by finite differences of the motion. Ring mesh: the ring point
+    # at N turns with the ring about O; WG mesh: the pin O1 swings about its pivot. Central
+    # differences with h = 1e-5 rad: truncation ~h^2 ~ 1e-10, round-off ~1e-16 mm / 1e-5 ~ 1e-11; 1e-8 on
+    # the cosines leaves a margin. 90 deg at the dwell (radial normal), well below during the lift.
+    # Paper drive values: regression, not truth (63.27 deg best over the lift; WG at most 17.66 deg).
     d = Design()
-    u = np.linspace(0, np.pi, 721)
-    s = mesh_state(d, u / d.waves, [0])
-    jn = np.stack([-s.N[..., 1], s.N[..., 0]], -1)
-    cos = np.abs(np.sum(s.n_K * jn, -1)) / np.linalg.norm(jn, axis=-1)
-    np.testing.assert_allclose(np.cos(s.pressure_angle_ring), cos, atol=1e-12)
+    u = np.linspace(0.01, np.pi - 0.01, 181)  # lift; away from the dwell ends, where the velocity of O1 vanishes
+    phi = u / d.waves
+    s = mesh_state(d, phi, [0])
+    h = 1e-5
+    eta = phi / d.signed_ratio  # ring angle
+    for member, point, body_angle, velocity, angle in (
+        ("ring", s.N[:, 0], eta, None, s.pressure_angle_ring[:, 0]),
+        ("wg", s.M[:, 0], phi, (mesh_state(d, phi + h, [0]).O1[:, 0] - mesh_state(d, phi - h, [0]).O1[:, 0]) / (2 * h),
+         s.pressure_angle_wg[:, 0]),
+    ):
+        tangent = (actual_profile(d, u + h, member) - actual_profile(d, u - h, member)) / (2 * h)
+        tangent = rotate(tangent, body_angle)  # body frame -> fixed frame
+        normal = np.stack([-tangent[:, 1], tangent[:, 0]], -1)
+        # the profile point found from the tooth phase is the contact point mesh_state reports
+        np.testing.assert_allclose(rotate(actual_profile(d, u, member), body_angle), point, atol=1e-9)
+        if velocity is None:  # the ring's material point at N, turning with the ring: d/dphi Rot(eta) N_body
+            n_body = rotate(point, -body_angle)
+            velocity = (rotate(n_body, body_angle + h / d.signed_ratio) - rotate(n_body, body_angle - h / d.signed_ratio)) / (2 * h)
+        cos = np.abs(np.sum(normal * velocity, -1)) / (np.linalg.norm(normal, axis=-1) * np.linalg.norm(velocity, axis=-1))
+        np.testing.assert_allclose(np.cos(angle), cos, atol=1e-8, err_msg=member)
+    s = mesh_state(d, np.linspace(0, np.pi, 721) / d.waves, [0])
     assert np.degrees(s.pressure_angle_ring[0, 0]) == pytest.approx(90.0, abs=1e-6)
     assert np.degrees(s.pressure_angle_ring.min()) == pytest.approx(63.27, abs=0.01)
     assert np.degrees(s.pressure_angle_wg.max()) == pytest.approx(17.66, abs=0.01)

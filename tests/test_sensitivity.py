@@ -19,14 +19,24 @@ D = Design()
 PHI0 = np.radians([37.0])  # mid-stroke: every driving tooth valid
 
 
-def test_oat_ranks_the_six_groups_by_their_own_te():
+def test_oat_splits_the_errors_into_groups_that_add_up_to_the_whole():
+    """The paper model is linear in the errors, so the one-at-a-time curves must add up to the TE of all
+    errors together: a group left out, counted twice or given another group's errors would break the
+    sum. The ranking is by max |TE|, largest first, and the figures scale with the errors."""
     res = one_at_a_time(D, step_deg=2.0)
     assert sorted(res.groups) == sorted(["wg_eccentricity", "wg_profile", "rod_eccentricity", "rod_length",
                                          "ring_eccentricity", "ring_profile"])
     assert np.all(np.diff(res.max_abs) <= 0)  # ranked, largest first
-    for g, m in zip(res.groups, res.max_abs):  # each entry is the model's TE of that group alone
-        ref = transmission_error(D, paper_errors(D, g), model="paper", combine="single", step_deg=2.0).max_abs()
-        assert m == ref
+    whole = transmission_error(D, paper_errors(D), model="paper", combine="single", step_deg=2.0)
+    parts = sum(res.curves[g].te for g in res.groups)
+    # superposition of a linear model: exact up to round-off relative to the TE scale
+    assert np.abs(parts - whole.te).max() <= 1e-12 * np.abs(whole.te).max()
+    for g, m, p in zip(res.groups, res.max_abs, res.peak_to_peak):  # the figures are those of the curves
+        curve = res.curves[g].te[res.curves[g].valid]
+        assert m == np.abs(curve).max() and p == curve.max() - curve.min()
+    doubled = one_at_a_time(D, paper_errors(D).scaled(2.0), step_deg=2.0)
+    assert doubled.groups == res.groups
+    np.testing.assert_allclose(doubled.max_abs, 2.0 * res.max_abs, rtol=1e-12)  # linear: twice the errors, twice the TE
 
 
 def test_sobol_group_indices_of_an_additive_model_match_the_closed_form():

@@ -55,10 +55,11 @@ def test_exact_converges_to_linear_with_slope_two(group):
     slope = np.polyfit(np.log(sizes), np.log(diffs), 1)[0]
     # slope 2 up to the curvature of the third-order term over two decades (measured 2.00-2.13)
     assert 1.9 < slope < 2.25, (group, diffs)
-    # and at 1e-4 mm the second-order part stays below 1% of the TE: first order dominates even at
-    # the dwell-mask edge, where 1/OT amplifies the nonlinearity most (measured 0.1% for ring_profile)
+    # and at 1e-4 mm the second-order part stays a small fraction of the TE: first order dominates even
+    # at the dwell-mask edge, where 1/OT amplifies the nonlinearity most (measured 1.1e-3 for
+    # ring_profile, 5.5e-4 for the eccentricities and the WG profile, below 1e-5 for the rods): 2e-3
     li = per_tooth_te(D, base.scaled(1e-4 / 0.006), PHI, TEETH, "linear")[0]
-    assert diffs[0] < 1e-2 * np.abs(li).max()
+    assert diffs[0] < 2e-3 * np.abs(li).max()
 
 
 def test_uniform_pitch_error_rotates_the_ring_as_a_whole():
@@ -125,7 +126,9 @@ def test_linear_and_paper_differ_where_the_printed_signs_are_wrong():
     ok = vx & vl & vp
     err_lin = np.abs(ex - li)[ok].max()
     err_pap = np.abs(ex - pa)[ok].max()
-    assert err_lin < 0.01 * np.abs(ex[ok]).max()  # second order at 0.006 mm: ~1e-4 relative
+    # second order at 0.006 mm: ~t / moment arm ~ 6e-4 relative at most (measured 1.1e-5: a longer rod
+    # mostly slides its roller along the WG tangent, a nearly rigid rotation); 1e-3 bounds the estimate
+    assert err_lin < 1e-3 * np.abs(ex[ok]).max()
     assert err_pap > 3.0 * np.abs(ex[ok]).max()  # the printed model is off by more than the TE itself
 
 
@@ -142,8 +145,11 @@ def test_influence_matrix_equals_direct_evaluation():
 
 
 def test_rigid_combination_jams_on_interference_and_not_on_backlash():
-    """Longer rods push every roller into the ring: no ring position satisfies lift and return teeth
-    (a jam). Shorter rods leave backlash: the lift teeth drive, nothing jams."""
+    """Added WG material pushes every roller into the ring: no ring position satisfies lift and return
+    teeth (a jam at every point). An undersized WG leaves backlash: the lift teeth drive, nothing jams.
+    Two longer rods (0 and 5, a diametral pair: same phase) jam exactly while they are in their
+    return interval, where they hold the ring back below the position the nominal lift teeth drive it
+    to; in their lift the nominal teeth lead and the TE is zero."""
     longer = replace(ErrorSet.zero(D), rod_length=np.full(D.movable_teeth, 0.005) * np.r_[1, 0, 0, 0, 0, 1, 0, 0, 0, 0])
     shorter = replace(ErrorSet.zero(D), wg_profile=WGProfileError(constant=-0.005))
     interference = replace(ErrorSet.zero(D), wg_profile=WGProfileError(constant=0.005))
@@ -151,8 +157,15 @@ def test_rigid_combination_jams_on_interference_and_not_on_backlash():
     r_int = transmission_error(D, interference, PHI, model="exact", combine="rigid")
     assert not r_short.jam.any()
     assert r_int.jam[r_int.valid].all()
-    r_long = transmission_error(D, longer, PHI, model="linear", combine="rigid")
-    assert r_long.valid.all()
+    from swingdrive.kinematics import mesh_state
+
+    returning = ~mesh_state(D, PHI, [0]).lift[:, 0]
+    for model in ("linear", "exact"):
+        r_long = transmission_error(D, longer, PHI, model=model, combine="rigid")
+        assert r_long.valid.all()  # nominal teeth drive at every angle
+        assert np.array_equal(r_long.jam, returning & r_long.per_tooth_valid[:, list(r_long.teeth).index(0)]), model
+        # elsewhere the nominal lift teeth set the ring: TE zero (exact: to the Newton tolerance)
+        assert np.abs(r_long.te[~r_long.jam]).max() < 1e-12, model
 
 
 def test_opposite_ring_rotation_is_supported():

@@ -34,7 +34,10 @@ def test_exact_and_linear_agree_for_small_errors_on_any_valid_design(kwargs, see
         ek = e.scaled(k)
         ex, vx, _ = per_tooth_te(d, ek, phi, teeth, "exact")
         li, vl, _ = per_tooth_te(d, ek, phi, teeth, "linear")
-        assert np.all(np.isfinite(ex)) and np.all(np.isfinite(li))
+        # a masked tooth-point is filled with 0 by contract, so finiteness means something only where valid
+        assert np.all(np.isfinite(ex[vx])) and np.all(np.isfinite(li[vl]))
+        assert np.all(ex[~vx] == 0.0) and np.all(li[~vl] == 0.0)
+        assert vl.mean() > 0.5  # most tooth-points are compared (outside the dwell masks)
         assert vx.sum() >= 0.95 * vl.sum()  # Newton converges wherever the first-order model is valid
         both = vx & vl
         diffs.append(np.abs(ex - li)[both].max())
@@ -44,4 +47,5 @@ def test_exact_and_linear_agree_for_small_errors_on_any_valid_design(kwargs, see
         assert 10**-2.3 <= diffs[1] / diffs[0] <= 10**-1.7
     for combine in ("rigid", "loaded"):
         res = transmission_error(d, e, phi, model="exact", combine=combine)
-        assert np.all(np.isfinite(res.te))
+        assert res.valid.any()  # some angle has a driving tooth: the check below is not empty
+        assert np.all(np.isfinite(res.te[res.valid])) and np.all(res.te[~res.valid] == 0.0)

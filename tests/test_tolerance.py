@@ -250,9 +250,11 @@ def test_bad_monte_carlo_arguments(kw, match):
 def test_exact_model_agrees_with_fast_path_on_a_subsample():
     res = monte_carlo(D, None, samples=BLOCK, seed=2, step_deg=6.0, exact_check=3)
     ex = res.info["exact_check"]
-    # second-order terms: relative size ~ tolerance / moment arm ~ 0.006 / 10 mm; 5 % leaves room for
-    # the amplification near dwell masks
-    assert ex["max_rel_diff_peak_to_peak"] < 0.05
+    # second-order terms: relative size ~ tolerance / moment arm, 0.006 / 10 mm = 6e-4 at mid-stroke and
+    # up to ~4e-3 at the dwell-mask edge (OT = 0.15 max OT ~ 1.5 mm), where the peaks of the TE sit.
+    # Measured 3.0e-3 for this seeded draw (regression, not truth; 1.7e-2 is the largest over seeds
+    # 2-4, where several errors add near a mask): 1 % is 3x the measured value
+    assert ex["max_rel_diff_peak_to_peak"] < 0.01
     assert ex["samples"] == 3
 
 
