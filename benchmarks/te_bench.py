@@ -40,7 +40,7 @@ def main(argv=None):
     print(f"grid: one ring revolution at {step} deg WG steps, {d.movable_teeth} teeth = {n_points} tooth-points")
     print(f"baseline: 512x512 float64 matmul {t_mm * 1e3:.2f} ms ({2 * 512**3 / t_mm / 1e9:.1f} GFLOP/s)")
     for model, goal in (("linear", 0.5), ("exact", 10.0)):
-        t = _best_of(lambda: transmission_error(d, e, model=model, combine="loaded", step_deg=step), repeat)
+        t = _best_of(lambda m=model: transmission_error(d, e, model=m, combine="loaded", step_deg=step), repeat)
         print(f"{model}: {t:.3f} s (goal < {goal} s at 0.1 deg), {t / t_mm:.0f} matmul-times, "
               f"{n_points / t / 1e6:.2f} M tooth-points/s")
 

@@ -1,20 +1,18 @@
 """Gallery: the paper's drive at four WG angles, and its profiles.
 
 Run ``python examples/plot_drive.py``; it writes ``plot_drive.png`` and ``plot_profiles.png`` in
-the current directory. The drive is Wei 2020's example (Zk = 12, Zh = 2, Zb = 10, A = 0.18 rad);
+the current directory (``--quick`` is accepted and changes nothing: it is quick already). The
+drive is Wei 2020's example (Zk = 12, Zh = 2, Zb = 10, A = 0.18 rad);
 over a quarter WG turn every tooth passes half a cycle, so the four pictures show the rollers
 being pushed out by the WG lobes (lift, orange) and retreating (return, green).
 """
 
 import math
 
-import matplotlib
+import matplotlib.pyplot as plt
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-
-from swingdrive import Design  # noqa: E402
-from swingdrive.plot import plot_drive, plot_profiles, save_figure  # noqa: E402
+from swingdrive import Design
+from swingdrive.plot import plot_drive, plot_profiles, save_figure
 
 
 def main():

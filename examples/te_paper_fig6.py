@@ -1,14 +1,16 @@
 """Wei 2020, Fig. 6 recomputed: TE of one tooth under each of the six component errors.
 
-Run: python examples/te_paper_fig6.py  ->  writes te_paper_fig6.png
+Run: python examples/te_paper_fig6.py  ->  writes te_paper_fig6.png (``--quick``: 2 deg steps, for CI)
 """
+
+import sys
 
 import matplotlib.pyplot as plt
 
 from swingdrive.plot.te_plots import plot_te
 from swingdrive.te.study import GROUP_LABELS, paper_study
 
-study = paper_study(models=("paper", "exact"), step_deg=0.5)
+study = paper_study(models=("paper", "exact"), step_deg=2.0 if "--quick" in sys.argv else 0.5)
 fig, axes = plt.subplots(4, 2, figsize=(12, 10), sharex=True)
 for ax, group in zip(axes.ravel(), GROUP_LABELS):
     for model in study.models:

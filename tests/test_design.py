@@ -14,14 +14,13 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-
 from strategies import design_kwargs
 
-from swingdrive.io.jsonable import to_jsonable
 from swingdrive.config import loads_config
 from swingdrive.design import PAPER_DESIGN, Design
 from swingdrive.exceptions import ConfigError, DesignError
 from swingdrive.geometry import actual_profile, pin_tooth0, profile_checks
+from swingdrive.io.jsonable import to_jsonable
 from swingdrive.kinematics import design_summary, mesh_state
 
 # --- the paper's drive -------------------------------------------------------------------------

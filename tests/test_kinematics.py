@@ -93,7 +93,7 @@ def test_normals_are_perpendicular_to_the_relative_motion(design):
     s0 = mesh_state(design, phi)
     for member, normal in (("wg", s0.n_H), ("ring", s0.n_K)):
         rate = 1.0 if member == "wg" else 1.0 / design.signed_ratio
-        body = lambda p: rotate(mesh_state(design, p).O1, -rate * p[:, None])  # noqa: E731
+        body = lambda p, rate=rate: rotate(mesh_state(design, p).O1, -rate * p[:, None])  # noqa: E731
         v = (body(phi + h) - body(phi - h)) / (2 * h)
         n_body = rotate(normal, -rate * phi[:, None])
         cos = np.sum(v * n_body, -1) / np.linalg.norm(v, axis=-1)

@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from swingdrive.design import Design, PAPER_DESIGN
+from swingdrive.design import PAPER_DESIGN, Design
 from swingdrive.exceptions import ConfigError
 from swingdrive.rig.analysis import analyze_arrays, expected_orders, hunting_revolutions, te_from_angles
 from swingdrive.rig.synth import EncoderModel, VirtualRig, order_te, simulate, simulate_arrays

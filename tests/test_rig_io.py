@@ -15,7 +15,7 @@ import pyarrow.csv as pacsv
 import pyarrow.parquet as pq
 import pytest
 
-from swingdrive.design import Design, PAPER_DESIGN
+from swingdrive.design import PAPER_DESIGN, Design
 from swingdrive.exceptions import ConfigError, DataError
 from swingdrive.rig.analysis import analyze_file
 from swingdrive.rig.io import Encoder, ReadOptions, Recording, open_recording, read_recording

@@ -6,7 +6,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from swingdrive import Design, PAPER_DESIGN
+from swingdrive import PAPER_DESIGN, Design
 from swingdrive.te import ERROR_GROUPS, ErrorSet, WGProfileError, influence_matrix, paper_errors, transmission_error
 from swingdrive.te.api import per_tooth_te
 from swingdrive.te.first_order import first_order_coefficients

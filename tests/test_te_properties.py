@@ -3,8 +3,8 @@
 import numpy as np
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
-
 from strategies import design_kwargs
+
 from swingdrive import Design, DesignError
 from swingdrive.geometry import profile_checks
 from swingdrive.te import ErrorSet, transmission_error

@@ -2,7 +2,11 @@
 
 The app runs under uvicorn in a thread on a free loopback port; the page is used as a user would:
 edit a field, watch the plot change, make a mistake, run and cancel a study, download a DXF.
-Skipped (with the reason) where Chromium or Playwright is not installed.
+
+Playwright and uvicorn are in the test extra and imported normally. Chromium is a system package:
+without it a local run skips these tests with a line saying how to install it, while under CI
+(``CI`` set to true, as CI services and ``.ci/run`` do) a missing Chromium fails the run, so that CI
+never passes without having run them.
 """
 
 from __future__ import annotations
@@ -13,16 +17,20 @@ import threading
 import time
 
 import pytest
+from playwright import sync_api
 
-CHROMIUM = "/usr/bin/chromium"
+CHROMIUM = os.environ.get("SWINGDRIVE_CHROMIUM", "/usr/bin/chromium")  # the variable: another install, or a test of the skip
 FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking"]
 
 pytestmark = pytest.mark.browser
+IN_CI = os.environ.get("CI", "").strip().lower() in ("1", "true", "yes")
 
 if not os.path.exists(CHROMIUM):
-    pytest.skip(f"{CHROMIUM} not found (Debian packages chromium, chromium-driver)", allow_module_level=True)
-sync_api = pytest.importorskip("playwright.sync_api", reason="playwright is not installed (pip install playwright)")
-pytest.importorskip("uvicorn", reason="uvicorn is not installed")
+    _why = (f"{CHROMIUM} not found: the browser tests need headless Chromium "
+            f"(Debian/Ubuntu: sudo apt-get install chromium chromium-driver)")
+    if IN_CI:
+        pytest.fail(f"{_why}; CI must run them", pytrace=False)
+    pytest.skip(_why, allow_module_level=True)
 
 TIMEOUT_MS = 15_000  # generous for a loaded CI machine; a healthy run takes well under a second per step
 

@@ -157,7 +157,7 @@ def main(argv=None):
         print()
         return 0
     print(f"{res['modules']} modules, {res['lines']} lines")
-    print(f"largest modules (lines): " + ", ".join(f"{m} {n}" for m, n in res["largest_modules"]))
+    print("largest modules (lines): " + ", ".join(f"{m} {n}" for m, n in res["largest_modules"]))
     print(f"modules over 700 lines: {len(res['modules_over_700'])} {res['modules_over_700']}")
     print("largest functions (lines):")
     for n, f, line in res["largest_functions"]:

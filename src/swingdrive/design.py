@@ -14,7 +14,7 @@ as the wave generator (default), or ``Zb = Zk + Zh`` with the ring turning the o
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields, asdict
+from dataclasses import asdict, dataclass, fields
 
 import numpy as np
 

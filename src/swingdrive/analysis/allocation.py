@@ -48,6 +48,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import optimize, stats
 
+from swingdrive.analysis.defaults import DEFAULT_OPT_SAMPLES, DEFAULT_VERIFY_SAMPLES
 from swingdrive.analysis.tolerance import (
     DEFAULT_STEP_DEG,
     MC_COMBINES,
@@ -61,7 +62,6 @@ from swingdrive.analysis.tolerance import (
     tolerances_from_table,
 )
 from swingdrive.config import require_number
-from swingdrive.analysis.defaults import DEFAULT_OPT_SAMPLES, DEFAULT_VERIFY_SAMPLES
 from swingdrive.constants import FIRST_ORDER_MODELS
 from swingdrive.exceptions import ConfigError
 from swingdrive.validation import is_real

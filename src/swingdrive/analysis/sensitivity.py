@@ -29,6 +29,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from swingdrive.analysis.defaults import DEFAULT_SOBOL_SAMPLES
 from swingdrive.analysis.tolerance import (
     DEFAULT_STEP_DEG,
     METRICS,
@@ -39,11 +40,10 @@ from swingdrive.analysis.tolerance import (
     linear_te,
     tolerances_from_table,
 )
-from swingdrive.analysis.defaults import DEFAULT_SOBOL_SAMPLES
 from swingdrive.exceptions import ConfigError
-from swingdrive.validation import is_integer
 from swingdrive.te.api import transmission_error
 from swingdrive.te.errors import ERROR_GROUPS, ERROR_KEYS, ErrorSet, paper_errors
+from swingdrive.validation import is_integer
 
 DEFAULT_RESAMPLES = 200  # bootstrap resamples of SALib's confidence intervals
 EVAL_ROWS = 16384  # model evaluations per chunk: bounded memory for any sample size

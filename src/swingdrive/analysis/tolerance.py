@@ -65,16 +65,16 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from scipy import stats
 
-from swingdrive.config import as_table, check_keys, harmonic_entries, require_number
 from swingdrive.analysis.defaults import DEFAULT_SAMPLES
+from swingdrive.config import as_table, check_keys, harmonic_entries, require_number
 from swingdrive.constants import DRIVE_COMBINES, FIRST_ORDER_MODELS, MC_STEP_DEG, MODELS
-from swingdrive.validation import check_choice as _choice
-from swingdrive.validation import is_integer, is_real
 from swingdrive.exceptions import ConfigError
 from swingdrive.te.api import influence_matrix, ring_revolution, transmission_error
 from swingdrive.te.combine import JAM_TOL_RAD
 from swingdrive.te.errors import ERROR_KEYS, PAPER_ERROR_MM, ErrorSet, parameter_names
 from swingdrive.te.first_order import first_order_coefficients
+from swingdrive.validation import check_choice as _choice
+from swingdrive.validation import is_integer, is_real
 
 DISTRIBUTIONS = ("normal", "uniform")
 NORMAL_SIGMAS = 3.0  # a tolerance is +-3 sigma of a normal process: Cp = 1, 99.73 % of parts inside

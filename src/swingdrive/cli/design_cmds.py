@@ -11,7 +11,16 @@ import math
 
 import numpy as np
 
-from swingdrive.cli.common import add_config_argument, bounded_number, load_config_warned, parse_angle_list, positive_float, print_json, print_table, warn
+from swingdrive.cli.common import (
+    add_config_argument,
+    bounded_number,
+    load_config_warned,
+    parse_angle_list,
+    positive_float,
+    print_json,
+    print_table,
+    warn,
+)
 from swingdrive.config import load_config
 from swingdrive.exceptions import ConfigError, DesignError
 

@@ -9,7 +9,16 @@ from pathlib import Path
 
 import numpy as np
 
-from swingdrive.cli.common import add_config_argument, load_config_warned, out_path, parse_angle_list, plot_path, print_json, print_table, to_jsonable
+from swingdrive.cli.common import (
+    add_config_argument,
+    load_config_warned,
+    out_path,
+    parse_angle_list,
+    plot_path,
+    print_json,
+    print_table,
+    to_jsonable,
+)
 from swingdrive.constants import COMBINES, LINEAR_COMBINES, MC_STEP_DEG, MODELS, PAPER_STUDY_STEP_DEG, TE_STEP_DEG
 from swingdrive.exceptions import ConfigError
 
@@ -42,6 +51,7 @@ def cmd_te(args) -> int:
                            + ([int(p["jam"])] if args.combine == "rigid" else []))
     if png_path:
         import matplotlib.pyplot as plt
+
         from swingdrive.plot.te_plots import plot_te
 
         fig, ax = plt.subplots(figsize=(9, 3.8))
@@ -80,11 +90,10 @@ def cmd_te(args) -> int:
 
 
 def cmd_paper(args) -> int:
-    from swingdrive.te.study import PAPER_CLAIMS, paper_study
-    from swingdrive.plot.te_plots import plot_paper_study
-
     from swingdrive.design import PAPER_DESIGN
+    from swingdrive.plot.te_plots import plot_paper_study
     from swingdrive.te.api import ring_revolution
+    from swingdrive.te.study import PAPER_CLAIMS, paper_study
 
     models = tuple(args.models.split(","))
     for m in models:
@@ -141,9 +150,8 @@ def cmd_paper(args) -> int:
 
 
 def cmd_verify(args) -> int:
-    from swingdrive.te.study import verify
-
     from swingdrive.te.api import ring_revolution
+    from swingdrive.te.study import verify
 
     cfg = load_config_warned(args.config)
     errors = _errors_of(cfg) if cfg.errors else None

@@ -52,11 +52,11 @@ from fractions import Fraction
 
 import numpy as np
 
+from swingdrive.constants import ARCSEC_PER_DEG
 from swingdrive.design import PAPER_DESIGN, Design
 from swingdrive.exceptions import ConfigError, DataError
 from swingdrive.rig.io import ReadOptions, Recording, RepairReport, open_recording
 from swingdrive.validation import is_real
-from swingdrive.constants import ARCSEC_PER_DEG
 
 RATIO_TOLERANCE = 0.02  # the measured input/output ratio must match the design's within 2 %: the
 # largest TE of the paper's drive (~0.05 deg) moves it by far less over one output revolution

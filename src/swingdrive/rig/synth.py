@@ -34,9 +34,9 @@ import pyarrow as pa
 import pyarrow.csv as pacsv
 import pyarrow.parquet as pq
 
+from swingdrive.constants import DEG_PER_ARCSEC
 from swingdrive.exceptions import ConfigError
 from swingdrive.validation import is_real
-from swingdrive.constants import DEG_PER_ARCSEC
 
 DEFAULT_CHUNK_ROWS = 1 << 20  # rows generated at a time: memory stays flat for 1e7-row files
 MAX_ROWS = 10**9  # rows of one recording: ~60 GB of CSV and ~25 min to write; a larger count is a typo

@@ -3,6 +3,8 @@
 Wei 2020, sects 3-5; MODEL.md sects 5-7.
 """
 
+from swingdrive.te.api import MODELS, Influence, TEResult, influence_matrix, ring_revolution, transmission_error
+from swingdrive.te.combine import COMBINES
 from swingdrive.te.errors import (
     ERROR_GROUPS,
     ErrorSet,
@@ -13,8 +15,6 @@ from swingdrive.te.errors import (
     parameter_groups,
     parameter_names,
 )
-from swingdrive.te.api import MODELS, Influence, TEResult, influence_matrix, ring_revolution, transmission_error
-from swingdrive.te.combine import COMBINES
 
 __all__ = [
     "COMBINES", "ERROR_GROUPS", "ErrorSet", "Influence", "MODELS", "TEResult", "WGProfileError",

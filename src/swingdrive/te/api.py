@@ -12,8 +12,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from swingdrive.exceptions import ConfigError
 from swingdrive.constants import COMBINES, FIRST_ORDER_MODELS, LINEAR_COMBINES, MODELS, TE_STEP_DEG
+from swingdrive.exceptions import ConfigError
 from swingdrive.te.combine import combine_teeth, loaded_weights
 from swingdrive.te.errors import ErrorSet, parameter_groups, parameter_names
 from swingdrive.te.first_order import first_order_coefficients

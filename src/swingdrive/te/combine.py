@@ -22,6 +22,7 @@ from __future__ import annotations
 import numpy as np
 
 from swingdrive.constants import COMBINES
+
 JAM_TOL_RAD = 1e-9  # [rad] ~0.2 milli-arcsec: numerical noise of the exact solver, far below any tolerance
 
 

@@ -41,8 +41,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from swingdrive.geometry import dot, rotate, unit
 from swingdrive.constants import FIRST_ORDER_MODELS
+from swingdrive.geometry import dot, rotate, unit
 from swingdrive.kinematics import MeshState, mesh_state
 from swingdrive.te.errors import ErrorSet, parameter_count
 

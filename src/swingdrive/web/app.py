@@ -28,10 +28,9 @@ import time
 import uuid
 from contextlib import asynccontextmanager
 from pathlib import Path
-
-import numpy as np
 from typing import Any
 
+import numpy as np
 from fastapi import Body, FastAPI, File, Form, UploadFile
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import FileResponse, JSONResponse, Response
@@ -42,10 +41,11 @@ from swingdrive.analysis.tolerance import Cancelled as StudyCancelled  # the lib
 from swingdrive.config import parse_config
 from swingdrive.constants import ARCSEC_PER_RAD, COMBINES, DRIVE_COMBINES, MODELS
 from swingdrive.design import Design
-from swingdrive.io.jsonable import to_jsonable
 from swingdrive.exceptions import ConfigError, SwingdriveError
+from swingdrive.io.jsonable import to_jsonable
 from swingdrive.report import data as D
-from swingdrive.validation import check_choice as _choice, is_integer, is_real
+from swingdrive.validation import check_choice as _choice
+from swingdrive.validation import is_integer, is_real
 
 STATIC = Path(__file__).with_name("static")
 DRAWING_FRAMES = 180  # frames of the animation over one WG revolution: 2 deg steps, smooth at 30 fps
