@@ -8,8 +8,9 @@ Run from the repository root: ``python tools/code_stats.py [--top N] [--json]``.
   and inside their parent (target: none over 120);
 * the import graph between swingdrive modules, and its cycles (strongly connected components of more than
   one module). Two graphs are reported: imports at module level (a cycle there is an import-order hazard)
-  and all imports, including those inside functions (a "lazy" import that hides a cycle still couples the
-  two modules both ways).
+  and all imports, including those inside functions and imports by name (``importlib.import_module``
+  with a module named in a string of the same module): a "lazy" import that hides a cycle still couples
+  the two modules both ways.
 """
 
 from __future__ import annotations
@@ -52,8 +53,10 @@ def resolve(importer: str, is_pkg: bool, node, names: set) -> list[str]:
             mod = node.module or ""
         subs = [f"{mod}.{a.name}" for a in node.names if f"{mod}.{a.name}" in names]
         out = subs + ([mod] if len(subs) < len(node.names) else [])
-    else:  # importlib.import_module("...")
+    elif isinstance(node, ast.Call):  # importlib.import_module("...")
         out = [node.args[0].value]
+    else:  # a string naming a module, in a module that imports by name (a table of lazy imports)
+        out = [node.value]
     parents = {".".join(importer.split(".")[:k]) for k in range(1, importer.count(".") + 1)}
     return [m for m in out if (m == PACKAGE or m.startswith(PACKAGE + ".")) and m not in parents]
 
@@ -85,7 +88,11 @@ def collect():
                                 *[h.body for h in getattr(n, "handlers", [])]):
                         yield from top_level(sub)
         top = {id(n) for n in top_level(tree.body)}
+        by_name = any(is_import_module_call(n) or (isinstance(n, ast.Call) and isinstance(n.func, ast.Attribute)
+                                                   and n.func.attr == "import_module") for n in ast.walk(tree))
         for node in ast.walk(tree):
+            if by_name and isinstance(node, ast.Constant) and isinstance(node.value, str) and node.value in names:
+                edges_all.setdefault(name, set()).update({t for t in resolve(name, is_pkg, node, names) if t != name})
             if isinstance(node, (ast.Import, ast.ImportFrom)) or is_import_module_call(node):
                 if isinstance(node, ast.ImportFrom) and node.module == "__future__":
                     continue

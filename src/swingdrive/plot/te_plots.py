@@ -31,15 +31,14 @@ def plot_paper_study(study, path_prefix):
 
     Returns the list of files written.
     """
-    from swingdrive.te.study import GROUP_LABELS
-
-    groups = list(GROUP_LABELS)
+    labels = {row["error"]: row["label"] for row in study.rows}  # the study's own labels, in its order
+    groups = list(labels)
     files = []
     for k, g in enumerate(groups):
         fig, ax = plt.subplots(figsize=(8, 3.5))
         for m in study.models:
             plot_te(study.curves[(g, m)], ax, label=m)
-        ax.set_title(f"Fig. 6{'abcdefg'[k]}: {GROUP_LABELS[g]}, tooth 0, {study.combine}")
+        ax.set_title(f"Fig. 6{'abcdefg'[k]}: {labels[g]}, tooth 0, {study.combine}")
         ax.legend(loc="upper right", fontsize=8)
         fig.tight_layout()
         name = f"{path_prefix}fig6{'abcdefg'[k]}_{g}.png"
@@ -50,7 +49,7 @@ def plot_paper_study(study, path_prefix):
     for ax, g in zip(axes, groups):
         for m in study.models:
             plot_te(study.curves[(g, m)], ax, label=m)
-        ax.set_title(GROUP_LABELS[g], fontsize=9)
+        ax.set_title(labels[g], fontsize=9)
         ax.set_xlabel("")
     axes[0].legend(loc="upper right", fontsize=7, ncol=len(study.models))
     axes[-1].set_xlabel("ring angle [deg]")
