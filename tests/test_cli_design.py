@@ -6,6 +6,7 @@ exactly one line on stderr and no traceback.
 """
 
 import json
+import math
 import re
 import subprocess
 import sys
@@ -33,7 +34,9 @@ def test_design_json_has_the_documented_fields(capsys):
     assert code == 0 and err == ""
     data = _no_nan(out)
     assert data["ratio"] == 6.0 and data["movable_teeth"] == 10
-    assert data["beta0_deg"] == pytest.approx(73.2501, abs=1e-4)
+    # closed form: at the base of the swing the pin sits on the base circle, |O O1| = r0 + r, so
+    # cos(beta0) = (rc^2 + l^2 - (r0 + r)^2) / (2 rc l) (law of cosines in the triangle O O2 O1)
+    assert data["beta0_deg"] == pytest.approx(math.degrees(math.acos((48**2 + 12**2 - 46**2) / (2 * 48 * 12))), abs=1e-9)
     assert data["ring_min_curvature_radius_mm"] == pytest.approx(7.98, abs=0.01)  # MODEL.md sect. 3
     assert data["wg_min_curvature_radius_mm"] > 6.0
     assert data["undercut"] is False
@@ -70,7 +73,7 @@ def test_kinematics_json_points(capsys):
     assert p108["phase_deg"] == pytest.approx(0.0, abs=1e-9)
     assert p108["i_H"] is None and p108["i_K"] is None and p108["dwell"] is True
     for p in (p0, p30, p150):
-        assert p["i_H"] * p["i_K"] == pytest.approx(6.0, rel=1e-9)  # eqs 23-24
+        assert p["i_H"] * p["i_K"] == pytest.approx(6.0, rel=1e-9)  # Wei 2020, eqs (23)-(24)
         assert len(p["O1"]) == len(p["M"]) == len(p["N"]) == len(p["n_H"]) == len(p["n_K"]) == 2
     assert p150["interval"] == "lift" and p30["interval"] == "return"  # u = 84 deg, u = -156 deg = 204 deg
     assert p30["cycle_phase_deg"] == pytest.approx(204.0)

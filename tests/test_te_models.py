@@ -8,14 +8,7 @@ import pytest
 
 from swingdrive import PAPER_DESIGN, Design
 from swingdrive.load import LoadSpec
-from swingdrive.te import (
-    ERROR_GROUPS,
-    ErrorSet,
-    WGProfileError,
-    influence_matrix,
-    paper_errors,
-    transmission_error,
-)
+from swingdrive.te import ERROR_GROUPS, ErrorSet, WGProfileError, influence_matrix, paper_errors, transmission_error
 from swingdrive.te.api import per_tooth_te
 from swingdrive.te.first_order import first_order_coefficients
 
@@ -65,15 +58,16 @@ def test_exact_converges_to_linear_with_slope_two(group):
     slope = np.polyfit(np.log(sizes), np.log(diffs), 1)[0]
     # slope 2 up to the curvature of the third-order term over two decades (measured 2.00-2.13)
     assert 1.9 < slope < 2.25, (group, diffs)
-    # and at 1e-4 mm the second-order part stays below 1% of the TE: first order dominates even at
-    # the dwell-mask edge, where 1/OT amplifies the nonlinearity most (measured 0.1% for ring_profile)
+    # and at 1e-4 mm the second-order part stays a small fraction of the TE: first order dominates even
+    # at the dwell-mask edge, where 1/OT amplifies the nonlinearity most (measured 1.1e-3 for
+    # ring_profile, 5.5e-4 for the eccentricities and the WG profile, below 1e-5 for the rods): 2e-3
     li = per_tooth_te(D, base.scaled(1e-4 / 0.006), PHI, TEETH, "linear")[0]
-    assert diffs[0] < 1e-2 * np.abs(li).max()
+    assert diffs[0] < 2e-3 * np.abs(li).max()
 
 
 def test_uniform_pitch_error_rotates_the_ring_as_a_whole():
     """Every ring space turned back by the same arc P: the ring leads by exactly P / rho_p at every
-    point of every tooth, lift and return (the limit case of Wei 2020, eq. 14)."""
+    point of every tooth, lift and return (the limit case of Wei 2020, eq. (14))."""
     p = 0.01  # mm
     e = replace(ErrorSet.zero(D), ring_pitch=np.full(D.ring_teeth, p))
     expected = p / D.pitch_radius
@@ -89,7 +83,7 @@ def test_uniform_pitch_error_rotates_the_ring_as_a_whole():
 
 def test_constant_wg_profile_error_matches_paper_case_at_mid_lift():
     """A constant normal deviation w of the WG: at mid-lift (u = pi/2) every model gives
-    w |O2V| / (|O2U| |OT|) to first order (Wei 2020, eqs 25-27 with dE_H = w)."""
+    w |O2V| / (|O2U| |OT|) to first order (Wei 2020, eqs (25)-(27) with dE_H = w)."""
     w = 1e-3  # mm
     e = replace(ErrorSet.zero(D), wg_profile=WGProfileError(constant=w))
     phi = np.array([math.pi / 4.0])  # tooth 0 at u = Zh * phi = pi / 2
@@ -126,7 +120,7 @@ def test_ring_eccentricity_turns_with_the_ring():
 
 
 def test_linear_and_paper_differ_where_the_printed_signs_are_wrong():
-    """The printed eq. (25) adds the swing-rod projections with the WG sign; the linearised contact
+    """The printed Wei 2020, eq. (25) adds the swing-rod projections with the WG sign; the linearised contact
     subtracts them, and the exact solution sides with the linear model."""
     e = paper_errors(D, "rod_length")
     ex, vx, _ = per_tooth_te(D, e, PHI, [0], "exact")
@@ -135,7 +129,9 @@ def test_linear_and_paper_differ_where_the_printed_signs_are_wrong():
     ok = vx & vl & vp
     err_lin = np.abs(ex - li)[ok].max()
     err_pap = np.abs(ex - pa)[ok].max()
-    assert err_lin < 0.01 * np.abs(ex[ok]).max()  # second order at 0.006 mm: ~1e-4 relative
+    # second order at 0.006 mm: ~t / moment arm ~ 6e-4 relative at most (measured 1.1e-5: a longer rod
+    # mostly slides its roller along the WG tangent, a nearly rigid rotation); 1e-3 bounds the estimate
+    assert err_lin < 1e-3 * np.abs(ex[ok]).max()
     assert err_pap > 3.0 * np.abs(ex[ok]).max()  # the printed model is off by more than the TE itself
 
 
@@ -177,8 +173,11 @@ def test_loaded_influence_matrix_is_the_tangent_of_the_elastic_equilibrium(law):
 
 
 def test_rigid_combination_jams_on_interference_and_not_on_backlash():
-    """Longer rods push every roller into the ring: no ring position satisfies lift and return teeth
-    (a jam). Shorter rods leave backlash: the lift teeth drive, nothing jams."""
+    """Added WG material pushes every roller into the ring: no ring position satisfies lift and return
+    teeth (a jam at every point). An undersized WG leaves backlash: the lift teeth drive, nothing jams.
+    Two longer rods (0 and 5, a diametral pair: same phase) jam exactly while they are in their
+    return interval, where they hold the ring back below the position the nominal lift teeth drive it
+    to; in their lift the nominal teeth lead and the TE is zero."""
     longer = replace(ErrorSet.zero(D), rod_length=np.full(D.movable_teeth, 0.005) * np.r_[1, 0, 0, 0, 0, 1, 0, 0, 0, 0])
     shorter = replace(ErrorSet.zero(D), wg_profile=WGProfileError(constant=-0.005))
     interference = replace(ErrorSet.zero(D), wg_profile=WGProfileError(constant=0.005))
@@ -186,8 +185,15 @@ def test_rigid_combination_jams_on_interference_and_not_on_backlash():
     r_int = transmission_error(D, interference, PHI, model="exact", combine="rigid")
     assert not r_short.jam.any()
     assert r_int.jam[r_int.valid].all()
-    r_long = transmission_error(D, longer, PHI, model="linear", combine="rigid")
-    assert r_long.valid.all()
+    from swingdrive.kinematics import mesh_state
+
+    returning = ~mesh_state(D, PHI, [0]).lift[:, 0]
+    for model in ("linear", "exact"):
+        r_long = transmission_error(D, longer, PHI, model=model, combine="rigid")
+        assert r_long.valid.all()  # nominal teeth drive at every angle
+        assert np.array_equal(r_long.jam, returning & r_long.per_tooth_valid[:, list(r_long.teeth).index(0)]), model
+        # elsewhere the nominal lift teeth set the ring: TE zero (exact: to the Newton tolerance)
+        assert np.abs(r_long.te[~r_long.jam]).max() < 1e-12, model
 
 
 def test_opposite_ring_rotation_is_supported():

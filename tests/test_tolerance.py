@@ -191,7 +191,7 @@ def test_assemblies_do_not_depend_on_chunking_sample_count_or_threads():
 
     ev = T.fast_evaluator(T.linear_te(D, step_deg=2.0), spec)
     bounds = [(s, min(s + BLOCK, 1000)) for s in range(0, 1000, BLOCK)]
-    serial = T._concat(map_chunks(ev, spec, 3, bounds, workers=1))
+    serial = {"peak_to_peak": np.concatenate([p["peak_to_peak"] for p in map_chunks(ev, spec, 3, bounds, workers=1)])}
     assert np.array_equal(serial["peak_to_peak"], a.peak_to_peak)  # threads == one after another
     d = monte_carlo(D, spec, samples=1000, seed=4, step_deg=2.0)
     assert not np.array_equal(a.peak_to_peak, d.peak_to_peak)  # and the seed does matter
@@ -248,12 +248,13 @@ def test_bad_monte_carlo_arguments(kw, match):
 
 # --- exact model subsample ----------------------------------------------------------------------
 def test_exact_model_agrees_with_fast_path_on_a_subsample():
-    pytest.importorskip("swingdrive.te.exact")
     res = monte_carlo(D, None, samples=BLOCK, seed=2, step_deg=6.0, exact_check=3)
     ex = res.info["exact_check"]
-    # second-order terms: relative size ~ tolerance / moment arm ~ 0.006 / 10 mm; 5 % leaves room for
-    # the amplification near dwell masks
-    assert ex["max_rel_diff_peak_to_peak"] < 0.05
+    # second-order terms: relative size ~ tolerance / moment arm, 0.006 / 10 mm = 6e-4 at mid-stroke and
+    # up to ~4e-3 at the dwell-mask edge (OT = 0.15 max OT ~ 1.5 mm), where the peaks of the TE sit.
+    # Measured 3.0e-3 for this seeded draw (regression, not truth; 1.7e-2 is the largest over seeds
+    # 2-4, where several errors add near a mask): 1 % is 3x the measured value
+    assert ex["max_rel_diff_peak_to_peak"] < 0.01
     assert ex["samples"] == 3
 
 
@@ -425,7 +426,6 @@ def test_an_exception_from_the_callback_stops_the_run_promptly(monkeypatch, erro
 
 
 def test_exact_model_calls_back_per_assembly():
-    pytest.importorskip("swingdrive.te.exact")
     seen = []
     monte_carlo(D, None, samples=2, seed=1, model="exact", step_deg=6.0, callback=lambda d, t: seen.append((d, t)))
     assert seen == [(1, 2), (2, 2)]

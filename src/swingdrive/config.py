@@ -23,6 +23,7 @@ else:  # pragma: no cover
 
 from swingdrive.design import Design
 from swingdrive.exceptions import ConfigError
+from swingdrive.validation import is_integer, is_real
 
 SECTIONS = ("design", "errors", "tolerances", "rig", "load")
 
@@ -38,7 +39,7 @@ def check_keys(table: dict, allowed, where: str) -> None:
 
 def require_number(value, where: str, *, unit: str = "", allow_negative: bool = True) -> float:
     """A finite real number, or :class:`ConfigError` naming ``where``."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
+    if not is_real(value):
         raise ConfigError(f"{where}={value!r}: must be a number{f' [{unit}]' if unit else ''}")
     value = float(value)
     if not math.isfinite(value):
@@ -89,10 +90,10 @@ def load_spec_from_table(table):
     return parse(table)
 
 
-def load_config(path: str | Path | None, *, validate: bool = True) -> Config:
+def load_config(path: str | Path | None) -> Config:
     """Read a TOML config; ``None`` gives the paper's drive with no errors.
 
-    With ``validate`` (the default) every section is parsed now, not only ``[design]``
+    Every section is parsed now, not only ``[design]``
     (:func:`validate_config`), so that a misspelt key of ``[errors]``, ``[tolerances]`` or ``[rig]``
     is an error whichever command reads the file, never silently ignored by a command that
     does not use that section.
@@ -116,17 +117,14 @@ def load_config(path: str | Path | None, *, validate: bool = True) -> Config:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"config={str(path)!r}: not valid TOML ({exc})") from None
-    cfg = parse_config(data, path)
-    if validate:
-        validate_config(cfg)
-    return cfg
+    return validate_config(parse_config(data, path))
 
 
 def validate_config(cfg: Config) -> Config:
     """Parse every section of ``cfg`` once, so that any bad key or value raises :class:`ConfigError` now.
 
-    ``[errors]``, ``[tolerances]`` and ``[rig]`` live in their own packages (imported here, lazily,
-    to keep this module free of them); a package that is not installed is skipped.
+    ``[errors]``, ``[tolerances]`` and ``[rig]`` are parsed by their own packages (imported here
+    when needed, to keep this module light); a broken import is an error, never a skipped check.
     """
     import importlib
 
@@ -137,13 +135,8 @@ def validate_config(cfg: Config) -> Config:
         ("rig", "swingdrive.rig.virtual", "rig_from_options", lambda f: f(cfg.rig)),
     )
     for section, module, name, call in checks:
-        if not getattr(cfg, section):
-            continue
-        try:
-            func = getattr(importlib.import_module(module), name)
-        except (ImportError, AttributeError):  # an optional part of the library that is not installed
-            continue
-        call(func)
+        if getattr(cfg, section):
+            call(getattr(importlib.import_module(module), name))
     return cfg
 
 
@@ -172,7 +165,7 @@ def harmonic_entries(harmonics, where: str) -> list:
         hw = f"{where}[{k}]"
         h = as_table(h, hw)
         order = h.get("order")
-        if isinstance(order, bool) or not isinstance(order, int) or order < 1:
+        if not is_integer(order) or order < 1:
             raise ConfigError(f"{hw}.order={order!r}: must be a positive integer")
         out.append((hw, h, order))
     return out

@@ -14,22 +14,22 @@ as the wave generator (default), or ``Zb = Zk + Zh`` with the ring turning the o
 from __future__ import annotations
 
 import math
-import numbers
-from dataclasses import dataclass, fields, asdict
+from dataclasses import asdict, dataclass, fields
 
 import numpy as np
 
 from swingdrive.exceptions import DesignError
 from swingdrive.motion import MOTION_LAWS
+from swingdrive.validation import is_integer, is_real
 
 RING_ROTATIONS = ("same", "opposite")
 
 
 def _require_int(name, value, minimum, rule):
     """An integer tooth count ``>= minimum`` (an integral float such as ``12.0`` is accepted)."""
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+    if not is_real(value):
         raise DesignError(f"{name}={value!r}: must be an integer tooth count")
-    if not isinstance(value, numbers.Integral):
+    if not is_integer(value):
         if not (math.isfinite(float(value)) and float(value).is_integer()):
             raise DesignError(f"{name}={value!r}: must be an integer tooth count")
     value = int(value)
@@ -39,7 +39,7 @@ def _require_int(name, value, minimum, rule):
 
 
 def _require_positive(name, value, unit):
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+    if not is_real(value):
         raise DesignError(f"{name}={value!r}: must be a number [{unit}]")
     value = float(value)
     if not math.isfinite(value) or value <= 0.0:
@@ -159,13 +159,23 @@ class Design:
     def pitch_radius(self) -> float:
         """Reference radius for ring pitch errors [mm]: |OO1| at mid-swing ``beta0 + A``.
 
-        A cumulative pitch error ``P_k`` [mm] is an arc on this circle (Wei 2020, eq. 14).
+        A cumulative pitch error ``P_k`` [mm] is an arc on this circle (Wei 2020, eq. (14)).
         """
         rc, l = self.distribution_radius, self.rod_length
         b = self.beta0 + self.swing_coefficient
         return math.sqrt(rc**2 + l**2 - 2.0 * rc * l * math.cos(b))
 
+    def plot(self, wg_angle_deg: float = 0.0, ax=None):
+        """Draw the assembled drive at WG angle ``wg_angle_deg`` [deg]; returns the Figure.
+
+        See :func:`swingdrive.plot.drawing.plot_drive` (rollers, rods, both profiles, contact normals).
+        """
+        from swingdrive.plot.drawing import plot_drive
+
+        return plot_drive(self, math.radians(wg_angle_deg), ax)
+
     def to_dict(self) -> dict:
+        """The dimensions as plain values (the ``[design]`` table of a config: mm, rad, counts)."""
         return asdict(self)
 
     @classmethod
@@ -173,11 +183,4 @@ class Design:
         return tuple(f.name for f in fields(cls))
 
 
-PAPER_DESIGN = None  # set below: the paper's example, built once and validated
-
-
-def _paper_design() -> Design:
-    return Design()
-
-
-PAPER_DESIGN = _paper_design()
+PAPER_DESIGN = Design()  # the paper's example drive (Wei 2020, sect. 5), built once and validated

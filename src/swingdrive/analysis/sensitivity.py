@@ -29,6 +29,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from swingdrive.analysis.defaults import DEFAULT_SOBOL_SAMPLES
 from swingdrive.analysis.tolerance import (
     DEFAULT_STEP_DEG,
     METRICS,
@@ -39,10 +40,10 @@ from swingdrive.analysis.tolerance import (
     linear_te,
     tolerances_from_table,
 )
-from swingdrive.analysis.defaults import DEFAULT_SOBOL_SAMPLES
 from swingdrive.exceptions import ConfigError
 from swingdrive.te.api import transmission_error
 from swingdrive.te.errors import ERROR_GROUPS, ERROR_KEYS, ErrorSet, paper_errors
+from swingdrive.validation import is_integer
 
 DEFAULT_RESAMPLES = 200  # bootstrap resamples of SALib's confidence intervals
 EVAL_ROWS = 16384  # model evaluations per chunk: bounded memory for any sample size
@@ -58,6 +59,12 @@ class OATResult:
     max_abs: np.ndarray
     peak_to_peak: np.ndarray
     curves: dict = field(default_factory=dict)  # group -> TEResult (for plotting)
+
+    def plot(self, fig=None):
+        """Bar chart of the max |TE| [deg] per error group; returns the Figure (:func:`~swingdrive.plot.tolerance_plots.plot_oat`)."""
+        from swingdrive.plot.tolerance_plots import plot_oat
+
+        return plot_oat(self, fig=fig)
 
     def to_dict(self) -> dict:
         return {
@@ -135,6 +142,12 @@ class SobolResult:
     ST_conf: np.ndarray
     variance: float  # variance of the metric [rad^2]; lost_motion: [arcmin^2]
 
+    def plot(self, fig=None):
+        """Bars of S1 and ST per error group with their intervals; returns the Figure (:func:`~swingdrive.plot.tolerance_plots.plot_sobol`)."""
+        from swingdrive.plot.tolerance_plots import plot_sobol
+
+        return plot_sobol(self, fig=fig)
+
     def to_dict(self) -> dict:
         return {
             "method": "sobol",
@@ -186,13 +199,12 @@ def sobol_indices(design, tolerances: ToleranceSpec | dict | None = None, *, sam
     from SALib.analyze import sobol as sobol_analyze
     from SALib.sample import sobol as sobol_sample
 
-    if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 2 \
-            or samples & (samples - 1):
+    if not is_integer(samples) or samples < 2 or samples & (samples - 1):
         raise ConfigError(f"samples={samples!r}: must be a power of 2 >= 2 (the balance of the Sobol' sequence)")
     seed = _check_seed(seed)
     _check_confidence(confidence)
     _choice("metric", metric, METRICS + ("lost_motion",))
-    if isinstance(resamples, bool) or not isinstance(resamples, (int, np.integer)) or resamples < 10:
+    if not is_integer(resamples) or resamples < 10:
         raise ConfigError(f"resamples={resamples!r}: must be an integer >= 10")
     spec = tolerances if isinstance(tolerances, ToleranceSpec) else tolerances_from_table(tolerances, design)
     names, groups = spec.uniform_layout()

@@ -40,15 +40,24 @@ def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="swingdrive", description="Design and transmission-error analysis of swing-rod movable teeth drives.")
     parser.add_argument("--version", action="version", version=f"swingdrive {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
-    for name in COMMAND_MODULES:
-        try:
-            module = importlib.import_module(name)
-        except ModuleNotFoundError as exc:
-            if exc.name == name:
-                continue
-            raise
-        module.register(sub)
+    for name in COMMAND_MODULES:  # a broken import is a bug to see, never a silently missing command
+        importlib.import_module(name).register(sub)
     return parser
+
+
+def use_file_backend() -> None:
+    """Draw with Matplotlib's non-interactive Agg backend: the CLI only writes figures to files.
+
+    The backend is chosen here, at the entry point, and nowhere in the library, so that importing
+    swingdrive in a notebook keeps its inline plots. Before Matplotlib is imported this only sets
+    ``MPLBACKEND`` (read at its first import), so that commands that draw nothing do not pay for it.
+    """
+    if "matplotlib" in sys.modules:
+        import matplotlib
+
+        matplotlib.use("Agg")
+    else:
+        os.environ["MPLBACKEND"] = "Agg"
 
 
 def main(argv=None) -> int:
@@ -57,6 +66,7 @@ def main(argv=None) -> int:
     if not getattr(args, "func", None):
         parser.print_help()
         return 2
+    use_file_backend()
     try:
         return int(args.func(args) or 0)
     except SwingdriveError as exc:

@@ -9,7 +9,7 @@ mailed as it is. The PDF (matplotlib ``PdfPages``, no external tool) holds a tex
 tables and one page per figure.
 
 Nothing here computes the model: sections call the library (see :mod:`swingdrive.report.data`),
-and a section whose library part is not installed is replaced by a note saying so.
+and a section the config has nothing for (no ``[tolerances]``) is replaced by a note saying so.
 """
 
 from __future__ import annotations
@@ -27,8 +27,6 @@ from swingdrive.exceptions import ConfigError
 from swingdrive.report import data as D
 from swingdrive.report import figures as F
 from swingdrive.report import sections_opt as OPT
-
-ARCSEC = 3600.0
 
 
 @dataclass
@@ -177,7 +175,7 @@ def section_te(cfg, errors, from_file: bool, opts: ReportOptions) -> Section:
         f"model is not valid (dwell points) are gaps. One ring revolution, WG step {opts.step_deg:g} deg.</p>"
         + table(rows, heads) + figure_html(fig1, "TE of each error alone and of all together.")
         + "<h3>Model comparison</h3>" + table(mrows, ["model"] + heads[1:])
-        + figure_html(fig2, "Combined TE: paper (eqs 25-27 as printed), linear (signed first order), exact (Newton).")
+        + figure_html(fig2, "Combined TE: paper (Wei 2020, eqs (25)-(27) as printed), linear (signed first order), exact (Newton).")
     )
     sec.figures += [("TE per error", fig1), ("TE per model", fig2)]
     sec.lines = [f"errors: {origin}", f"model {opts.model}, {what}"] + _lines_of(rows, heads) + [""] + _lines_of(mrows, ["model"] + heads[1:])

@@ -49,6 +49,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from swingdrive.exceptions import ConfigError
+from swingdrive.validation import is_real
 
 PRIOR_MM = 0.01  # prior scale of every error [mm]: the errors of a machined drive are micrometres
 # (the paper studies 0.006 mm); the data overrides this wherever it carries information.
@@ -182,6 +183,12 @@ class Identification:
                 rows.append({"name": name, "value": f"{self.estimate[k] * 1e3:+.3f}", "sigma": f"{self.sigma[k] * 1e3:.3f}",
                              "unit": "um", "identifiable": bool(self.identifiable[k])})
         return rows
+
+    def plot(self, path=None):
+        """The identified errors [mm] with their 1-sigma bars; saved to ``path`` if given. Returns the Figure."""
+        from swingdrive.rig.plot import plot_identification
+
+        return plot_identification(self, path)
 
     def to_dict(self) -> dict:
         return {
@@ -331,7 +338,7 @@ def identify_errors(analysis, design, *, groups=None, prior_mm: float = PRIOR_MM
     if not (isinstance(prior_mm, (int, float)) and math.isfinite(prior_mm) and prior_mm > 0):
         raise ConfigError(f"prior_mm={prior_mm!r}: must be a positive number [mm]")
     for name, value in (("input_accuracy_arcsec", input_accuracy_arcsec), ("output_accuracy_arcsec", output_accuracy_arcsec)):
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not (math.isfinite(value) and value >= 0):
+        if not is_real(value) or not (math.isfinite(value) and value >= 0):
             raise ConfigError(f"{name}={value!r}: must be a finite number >= 0 [arcsec]")
     if groups is not None and len(groups) == 0:
         raise ConfigError("groups=[]: give at least one error group (None: all)")

@@ -1,18 +1,18 @@
 """The six component errors of Wei 2020, sect. 3, as one validated set (MODEL.md sect. 5).
 
-| error                    | field            | frame and meaning                                              |
-|--------------------------|------------------|----------------------------------------------------------------|
-| WG eccentricity (eq. 2)  | ``wg_ecc``       | profile centre offset [mm], WG body frame (turns with the WG)  |
-| WG profile error         | ``wg_profile``   | normal deviation ``w_H(psi)`` [mm] at WG body angle ``psi``,   |
-|                          |                  | positive = material added                                      |
-| swing-rod eccentricity   | ``rod_ecc``      | pivot ``j`` offset [mm], fixed (separator) frame (eq. 5)       |
-| swing-rod length (eq. 7) | ``rod_length``   | rod ``j`` longer by ``dl_j`` [mm]                              |
-| ring eccentricity (17)   | ``ring_ecc``     | profile centre offset [mm], ring body frame                    |
-| ring profile (13-15)     | ``ring_form``,   | form error ``e_delta`` [mm] (normal, all spaces), radial error |
-|                          | ``ring_radial``, | ``R_k`` [mm] (space ``k`` moved radially inward) and cumulative|
-|                          | ``ring_pitch``   | pitch error ``P_k`` [mm] (arc on the pitch circle, space ``k`` |
-|                          |                  | turned against the rotation), all positive = material added on |
-|                          |                  | the contacting flank                                           |
+| error                                  | field            | frame and meaning                                                    |
+|----------------------------------------|------------------|----------------------------------------------------------------------|
+| WG eccentricity (Wei 2020, eq. (2))    | ``wg_ecc``       | profile centre offset [mm], WG body frame (turns with the WG)        |
+| WG profile error                       | ``wg_profile``   | normal deviation ``w_H(psi)`` [mm] at WG body angle ``psi``,         |
+|                                        |                  | positive = material added                                            |
+| swing-rod eccentricity                 | ``rod_ecc``      | pivot ``j`` offset [mm], fixed (separator) frame (Wei 2020, eq. (5)) |
+| swing-rod length (Wei 2020, eq. (7))   | ``rod_length``   | rod ``j`` longer by ``dl_j`` [mm]                                    |
+| ring eccentricity (Wei 2020, eq. (17)) | ``ring_ecc``     | profile centre offset [mm], ring body frame                          |
+| ring profile (Wei 2020, eqs (13)-(15)) | ``ring_form``,   | form error ``e_delta`` [mm] (normal, all spaces), radial error       |
+|                                        | ``ring_radial``, | ``R_k`` [mm] (space ``k`` moved radially inward) and cumulative      |
+|                                        | ``ring_pitch``   | pitch error ``P_k`` [mm] (arc on the pitch circle, space ``k``       |
+|                                        |                  | turned against the rotation), all positive = material added on       |
+|                                        |                  | the contacting flank                                                 |
 
 The ``[errors]`` TOML table takes magnitudes in mm and phases in degrees; the phase of an
 eccentricity is the direction of the offset vector in its frame. Every per-rod and per-space entry
@@ -304,11 +304,20 @@ def paper_errors(design, group: str | None = None) -> ErrorSet:
     0.006 mm for each of form, radial and pitch; the WG profile error is a constant normal
     deviation, the paper's reading of "the change in the normal direction".
     """
-    e, ph = PAPER_ERROR_MM, math.radians(PAPER_PHASE_DEG)
-    vec = e * np.array([math.cos(ph), math.sin(ph)])
-    zb, zk = design.movable_teeth, design.ring_teeth
-    full = ErrorSet(
-        vec.copy(), WGProfileError(constant=e), np.tile(vec, (zb, 1)), np.full(zb, e), vec.copy(), e,
-        np.full(zk, e), np.full(zk, e),
-    )
+    full = errors_from_table(paper_error_table(), design)
     return full if group is None else full.only(group)
+
+
+def paper_error_table() -> dict:
+    """The paper's study conditions (Wei 2020, sect. 5) as an ``[errors]`` table [mm, deg].
+
+    The one definition of the paper's error set: :func:`paper_errors` parses it, the web app
+    fills its form with it.
+    """
+    e, p = PAPER_ERROR_MM, PAPER_PHASE_DEG
+    return {
+        "wg_eccentricity": {"magnitude": e, "phase_deg": p}, "wg_profile": e,
+        "rod_eccentricity": {"magnitude": e, "phase_deg": p}, "rod_length": e,
+        "ring_eccentricity": {"magnitude": e, "phase_deg": p},
+        "ring_profile": {"form": e, "radial": e, "pitch": e},
+    }

@@ -28,21 +28,24 @@ import time
 import uuid
 from contextlib import asynccontextmanager
 from pathlib import Path
-
-import numpy as np
 from typing import Any
 
+import numpy as np
 from fastapi import Body, FastAPI, File, Form, UploadFile
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import FileResponse, JSONResponse, Response
 from fastapi.staticfiles import StaticFiles
 
 from swingdrive import __version__
-from swingdrive.cli.common import to_jsonable
+from swingdrive.analysis.tolerance import Cancelled as StudyCancelled  # the library's stop signal for a progress callback
 from swingdrive.config import parse_config
+from swingdrive.constants import ARCSEC_PER_RAD, COMBINES, DRIVE_COMBINES, MODELS
 from swingdrive.design import Design
 from swingdrive.exceptions import ConfigError, SwingdriveError
+from swingdrive.io.jsonable import to_jsonable
 from swingdrive.report import data as D
+from swingdrive.validation import check_choice as _choice
+from swingdrive.validation import is_integer, is_real
 
 STATIC = Path(__file__).with_name("static")
 DRAWING_FRAMES = 180  # frames of the animation over one WG revolution: 2 deg steps, smooth at 30 fps
@@ -53,7 +56,6 @@ MAX_CURVE_POINTS = 4000  # points sent per curve; the page draws them as one SVG
 MAX_STUDY_SAMPLES = 2_000_000  # about a minute of the fast Monte Carlo: a study the page can still wait for
 MAX_EXACT_SAMPLES = 2_000  # the exact model solves every assembly (~0.2 s each)
 HISTOGRAM_BINS = 40
-ARCSEC_PER_RAD = 180.0 / math.pi * 3600.0
 
 
 # --- request parsing and errors -------------------------------------------------------------------
@@ -131,15 +133,9 @@ def options_of(body) -> dict:
     return coerce(opts)
 
 
-def _choice(name, value, choices):
-    if value not in choices:
-        raise ConfigError(f"{name}={value!r}: choose one of {', '.join(map(str, choices))}")
-    return value
-
-
 def _int_option(opts, name, default, lo, hi):
     v = opts.get(name, default)
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or (isinstance(v, float) and not v.is_integer()):
+    if not is_real(v) or not (is_integer(v) or float(v).is_integer()):
         raise ConfigError(f"{name}={v!r}: must be an integer from {lo} to {hi}")
     v = int(v)
     if not lo <= v <= hi:
@@ -149,15 +145,15 @@ def _int_option(opts, name, default, lo, hi):
 
 def _float_option(opts, name, default, lo, hi, unit=""):
     v = opts.get(name, default)
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or not lo <= v <= hi:
+    if not is_real(v) or not math.isfinite(v) or not lo <= v <= hi:
         raise ConfigError(f"{name}={v!r}: must be a number from {lo:g} to {hi:g}{f' {unit}' if unit else ''}")
     return float(v)
 
 
 def _te_options(opts) -> dict:
     return {
-        "model": _choice("model", opts.get("model", "linear"), ("paper", "linear", "exact")),
-        "combine": _choice("combine", opts.get("combine", "loaded"), ("single", "rigid", "loaded")),
+        "model": _choice("model", opts.get("model", "linear"), MODELS),
+        "combine": _choice("combine", opts.get("combine", "loaded"), COMBINES),
         "tooth": _int_option(opts, "tooth", 0, 0, 10_000),
         "step_deg": _float_option(opts, "step_deg", WEB_STEP_DEG, 0.05, 30.0, "deg"),
     }
@@ -179,10 +175,6 @@ def _curve(res, name, label):
 
 
 # --- the Monte-Carlo job ---------------------------------------------------------------------------
-
-
-class StudyCancelled(Exception):
-    """The page cancelled the study (raised from the progress callback of ``monte_carlo``)."""
 
 
 class StudyJob:
@@ -246,11 +238,10 @@ def run_study(cfg, opts, tick):
     The library calls it after every chunk (every assembly of the exact model); cancelling makes
     ``tick`` raise :class:`StudyCancelled`, which stops the run within about one chunk.
     """
-    tol, missing = D.optional("swingdrive.analysis.tolerance", "monte_carlo", "tolerances_from_table")
-    if missing:
-        raise ConfigError(f"tolerance study unavailable: {missing.reason}")
-    spec = tol.tolerances_from_table(cfg.tolerances, cfg.design)
-    return tol.monte_carlo(cfg.design, spec, samples=opts["samples"], seed=opts["seed"], model=opts["model"],
+    from swingdrive.analysis.tolerance import monte_carlo, tolerances_from_table
+
+    spec = tolerances_from_table(cfg.tolerances, cfg.design)
+    return monte_carlo(cfg.design, spec, samples=opts["samples"], seed=opts["seed"], model=opts["model"],
                            combine=opts["combine"], callback=tick)
 
 
@@ -329,21 +320,15 @@ def create_app(workdir: str | Path | None = None) -> FastAPI:
     @app.get("/api/defaults")
     def defaults():
         """The paper's drive and study conditions, to fill the form."""
-        from swingdrive.te.errors import PAPER_ERROR_MM, PAPER_PHASE_DEG
+        from swingdrive.analysis.tolerance import default_tolerance_table
+        from swingdrive.te.errors import paper_error_table
 
-        tol_table, _ = D.optional("swingdrive.analysis.tolerance", "default_tolerance_table")
-        e, p = PAPER_ERROR_MM, PAPER_PHASE_DEG
         return ok({
             "design": Design().to_dict(),
-            "errors": {
-                "wg_eccentricity": {"magnitude": e, "phase_deg": p}, "wg_profile": e,
-                "rod_eccentricity": {"magnitude": e, "phase_deg": p}, "rod_length": e,
-                "ring_eccentricity": {"magnitude": e, "phase_deg": p},
-                "ring_profile": {"form": e, "radial": e, "pitch": e},
-            },
-            "tolerances": tol_table.default_tolerance_table() if tol_table else {},
+            "errors": paper_error_table(),
+            "tolerances": default_tolerance_table(),
             "choices": {"motion_law": list(_motion_laws()), "ring_rotation": ["same", "opposite"]},
-            "features": {"study": tol_table is not None, "rig": D.optional("swingdrive.rig.analysis", "analyze_file")[0] is not None},
+            "features": {"study": True, "rig": True},  # every part of the library is always there (the page's API keeps the field)
         })
 
     # -- design --
@@ -434,17 +419,16 @@ def create_app(workdir: str | Path | None = None) -> FastAPI:
     def study_start(body: Any = Body(None)):
         cfg = config_of(body)
         opts = options_of(body)
-        model = _choice("model", opts.get("model", "linear"), ("paper", "linear", "exact"))
+        model = _choice("model", opts.get("model", "linear"), MODELS)
         o = {
             "model": model,
-            "combine": _choice("combine", opts.get("combine", "loaded"), ("loaded", "rigid")),
+            "combine": _choice("combine", opts.get("combine", "loaded"), DRIVE_COMBINES),
             "samples": _int_option(opts, "samples", 2000, 1, MAX_EXACT_SAMPLES if model == "exact" else MAX_STUDY_SAMPLES),
             "seed": _int_option(opts, "seed", 0, 0, 2**63 - 1),
         }
-        tol, missing = D.optional("swingdrive.analysis.tolerance", "tolerances_from_table")
-        if missing:
-            raise ConfigError(f"tolerance study unavailable: {missing.reason}")
-        tol.tolerances_from_table(cfg.tolerances, cfg.design)  # validate now: the error goes next to its field
+        from swingdrive.analysis.tolerance import tolerances_from_table
+
+        tolerances_from_table(cfg.tolerances, cfg.design)  # validate now: the error goes next to its field
         for old in [j for j in jobs.values() if j.state != "running"][:-20]:  # keep the last finished ones
             jobs.pop(old.id, None)
         job = StudyJob(cfg, o).start()
@@ -472,9 +456,9 @@ def create_app(workdir: str | Path | None = None) -> FastAPI:
     def rig_upload(file: UploadFile = File(...), config: str = Form("{}")):
         import json
 
-        rig, missing = D.optional("swingdrive.rig.analysis", "analyze_file")
-        if missing:
-            raise ConfigError(f"rig analysis unavailable: {missing.reason}")
+        from swingdrive.rig.analysis import analyze_file
+        from swingdrive.rig.compare import compare_with_model
+
         try:
             body = json.loads(config or "{}")
         except ValueError:
@@ -492,7 +476,7 @@ def create_app(workdir: str | Path | None = None) -> FastAPI:
         with path.open("wb") as fh:
             shutil.copyfileobj(file.file, fh)
         try:
-            an = rig.analyze_file(path, cfg.design)
+            an = analyze_file(path, cfg.design)
         except SwingdriveError as exc:
             shutil.rmtree(folder, ignore_errors=True)
             msg = str(exc).replace(str(path), name)
@@ -501,15 +485,8 @@ def create_app(workdir: str | Path | None = None) -> FastAPI:
         summary = an.to_dict()
         summary["source"] = name
         out = {"id": rid, "summary": summary, "curves": [], "comparison": None, "message": ""}
-        cmp, missing = D.optional("swingdrive.rig.compare", "compare_with_model")
-        if cmp is None:
-            step = max(1, int(math.ceil(an.angle_deg.size / MAX_CURVE_POINTS)))
-            out["curves"].append({"name": "rig", "label": "rig, synchronous average",
-                                  "x": an.angle_deg[::step], "y": an.sync_te_deg[::step] * 3600.0})
-            out["message"] = missing.note()
-            return ok(out)
         combine = "loaded" if o["combine"] == "single" else o["combine"]
-        c = cmp.compare_with_model(an, cfg.design, _errors_of(cfg), model=o["model"], combine=combine)
+        c = compare_with_model(an, cfg.design, _errors_of(cfg), model=o["model"], combine=combine)
         step = max(1, int(math.ceil(c.angle_deg.size / MAX_CURVE_POINTS)))
         out["comparison"] = c.to_dict()
         out["curves"] = [
