@@ -292,3 +292,16 @@ def test_unmasked_linear_coefficients_times_arm_are_the_linear_gap():
     # the same algebra (round-off only); exactly at a dwell (OT = 0) the tensor gives 0: no torque there
     ok = np.abs(c.state.OT) > 1e-9
     np.testing.assert_allclose(np.where(ok, gap, 0.0), np.where(ok, linear_gap(D, e, c.state), 0.0), atol=1e-15)
+
+
+def test_opposite_ring_rotation_balances_and_loads_the_lift_teeth():
+    """ring_rotation = "opposite" (Zb = Zk + Zh): the forward sense of the ring is clockwise; with the
+    arm OT_s = s OT the same identities hold (MODEL.md sect. 9: 'mind the sign')."""
+    d = Design(ring_teeth=8, waves=2, ring_rotation="opposite", distribution_radius=48.0, rod_length=12.0)
+    phi = np.radians(np.arange(0.0, 36.0, 3.0))
+    sol = solve_load(d, HERTZ, phi, [20.0, -20.0])
+    assert sol.converged.all()
+    np.testing.assert_allclose(sol.input_torque * d.ratio, np.broadcast_to([20.0, -20.0], sol.dtheta.shape), rtol=1e-9)
+    assert (sol.dtheta[:, 0] < 0).all() and (sol.dtheta[:, 1] > 0).all()  # wound up against the torque
+    lift = mesh_state(d, phi).lift
+    assert not (sol.loaded[:, 0] & ~lift).any() and not (sol.loaded[:, 1] & lift).any()
