@@ -21,7 +21,7 @@ from swingdrive.cli.common import (
 )
 from swingdrive.exceptions import ConfigError
 
-MODELS = ("exact", "linear", "paper")
+from swingdrive.constants import MODELS  # noqa: E402
 DEFAULT_LOAD_STEP_DEG = 2.0  # WG step of `load` over one ring revolution: 1080 points, ~18 per mesh period
 
 

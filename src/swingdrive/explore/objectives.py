@@ -46,7 +46,7 @@ from swingdrive.design import Design
 from swingdrive.exceptions import ConfigError, DesignError
 from swingdrive.explore import rules
 
-ARCSEC_PER_RAD = 180.0 / math.pi * 3600.0
+from swingdrive.constants import ARCSEC_PER_RAD  # noqa: E402
 PROFILE_SAMPLES = 2048  # as kinematics.design_summary, so outer_diameter re-evaluates through `swingdrive design`
 
 

@@ -31,7 +31,8 @@ def plot_paper_study(study, path_prefix):
 
     Returns the list of files written.
     """
-    labels = {row["error"]: row["label"] for row in study.rows}  # the study's own labels, in its order
+    # the study's own labels, in its order; the loaded row has its own panel below (no per-model curves)
+    labels = {row["error"]: row["label"] for row in study.rows if (row["error"], study.models[0]) in study.curves}
     groups = list(labels)
     files = []
     for k, g in enumerate(groups):

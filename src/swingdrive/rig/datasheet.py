@@ -45,7 +45,7 @@ else:  # pragma: no cover
 RATIO_SPEC_TOLERANCE = 1e-3  # a ratio matches its spec within 0.1 % (a measured ratio carries the TE's drift)
 TE_STEP_DEG = 0.5  # WG step of the predicted loaded deviation over a ring revolution (~70 points per WG lobe pass)
 RAD_PER_ARCMIN = math.pi / 10800.0
-RAD_PER_ARCSEC = math.pi / 648000.0
+from swingdrive.constants import RAD_PER_ARCSEC  # noqa: E402
 
 # key, label, unit, sense of a bare spec number ("max": at most, "min": at least, "eq": equal)
 ROWS = (
