@@ -4,7 +4,8 @@ A :class:`Design` is the one place where the dimensions live. Creating one check
 that a buildable drive must satisfy and raises :class:`~swingdrive.exceptions.DesignError`
 naming the parameter, its value and the rule. Undercut of a profile is not an error here: it is
 reported by :func:`swingdrive.geometry.profile_checks` (a field and a warning), and becomes an
-error only when the user asks for ``--strict``.
+error only when the user asks for ``--strict``. The design rules (coverage, pressure angles,
+undercut margins) as pass / warn / fail checks are in :mod:`swingdrive.checks`.
 
 Tooth counts (MODEL.md sect. 1): ``Zb = Zk - Zh`` movable teeth with the ring turning the same way
 as the wave generator (default), or ``Zb = Zk + Zh`` with the ring turning the other way

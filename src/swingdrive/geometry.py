@@ -314,17 +314,41 @@ def _segments_intersect(a, b, c, d):
     return (d1 * d2 < 0.0) & (d3 * d4 < 0.0)
 
 
-def check_clearances(design, samples: int = 720) -> None:
-    """Raise :class:`DesignError` if neighbouring rollers or rods collide, or a rod cuts the WG.
+@dataclass(frozen=True)
+class Clearances:
+    """Smallest clearances of the assembled drive over one WG revolution (tooth 0 against tooth 1).
 
-    Checked over one full WG revolution divided into ``samples`` steps, for tooth 0 against its
+    Attributes
+    ----------
+    roller_gap_mm : float
+        Smallest distance between neighbouring roller surfaces, ``|O1_0 - O1_1| - 2 r`` [mm]
+        (``inf`` with a single movable tooth).
+    roller_rod_mm : float
+        Smallest distance from a roller surface to the neighbouring rod's centre line [mm].
+    rods_cross : bool
+        Neighbouring rods cross at some instant.
+    rod_wg_mm : float
+        Smallest clearance between rod 0 (outside its roller) and the WG actual profile, radial in
+        the WG body frame [mm]; negative is penetration.
+    """
+
+    roller_gap_mm: float
+    roller_rod_mm: float
+    rods_cross: bool
+    rod_wg_mm: float
+
+
+def clearances(design, samples: int = 720) -> Clearances:
+    """Clearances between neighbouring rollers and rods and between a rod and the WG.
+
+    Computed over one full WG revolution divided into ``samples`` steps, for tooth 0 against its
     neighbour 1 (every pair of neighbours sees the same relative motion, shifted in time):
 
-    - rollers: ``|O1_0 - O1_1| > 2 r``;
-    - rod 0 against roller 1 and rod 1 against roller 0: distance from pin to segment > ``r``;
+    - rollers: ``|O1_0 - O1_1| - 2 r``;
+    - rod 0 against roller 1 and rod 1 against roller 0: distance from pin to segment minus ``r``;
     - rods 0 and 1 do not cross;
-    - rod 0 clears the wave generator: every point of the rod outside its roller lies outside the
-      WG actual profile (compared in the WG body frame, in polar form).
+    - rod 0 against the wave generator: every point of the rod outside its roller against the WG
+      actual profile (compared in the WG body frame, in polar form).
     """
     zb, zh, r = design.movable_teeth, design.waves, design.roller_radius
     phi = np.linspace(0.0, 2.0 * np.pi, samples, endpoint=False)
@@ -334,27 +358,13 @@ def check_clearances(design, samples: int = 720) -> None:
     u = zh * (phi[:, None] - alpha[None, :])  # (n, k)
     x, _, _ = pin_tooth0(design, u)
     o1 = rotate(x, alpha[None, :])  # (n, k, 2)
+    roller_gap, roller_rod, rods_cross = math.inf, math.inf, False
     if zb > 1:
-        gap = np.linalg.norm(o1[:, 0] - o1[:, 1], axis=-1)
-        if gap.min() <= 2.0 * r:
-            raise DesignError(
-                f"roller_radius={r:g} mm: neighbouring rollers collide, their centres come within "
-                f"{gap.min():.3f} mm < 2 r = {2 * r:g} mm (fewer movable_teeth, a larger distribution_radius "
-                f"or a smaller roller)"
-            )
+        roller_gap = float(np.linalg.norm(o1[:, 0] - o1[:, 1], axis=-1).min() - 2.0 * r)
         d01 = _segment_distance(o1[:, 1], o2[None, 0], o1[:, 0])
         d10 = _segment_distance(o1[:, 0], o2[None, 1], o1[:, 1])
-        dmin = min(d01.min(), d10.min())
-        if dmin <= r:
-            raise DesignError(
-                f"roller_radius={r:g} mm: a roller hits the neighbouring swing rod, clearance "
-                f"{dmin - r:.3f} mm <= 0"
-            )
-        if np.any(_segments_intersect(o2[None, 0], o1[:, 0], o2[None, 1], o1[:, 1])):
-            raise DesignError(
-                f"rod_length={design.rod_length:g} mm: neighbouring swing rods cross during the cycle "
-                f"(fewer movable_teeth, a shorter rod or a smaller swing_coefficient)"
-            )
+        roller_rod = float(min(d01.min(), d10.min()) - r)
+        rods_cross = bool(np.any(_segments_intersect(o2[None, 0], o1[:, 0], o2[None, 1], o1[:, 1])))
     # Rod 0 against the wave generator, in the WG body frame.
     wg_u = np.linspace(0.0, 2.0 * np.pi, CYCLE_SAMPLES, endpoint=False)
     wg = actual_profile(design, wg_u, "wg")
@@ -373,11 +383,37 @@ def check_clearances(design, samples: int = 720) -> None:
     body = rotate(pts, -phi[:, None])
     ang = np.mod(np.arctan2(body[..., 1], body[..., 0]), 2.0 * np.pi)
     rad_wg = np.interp(ang, wg_ang, wg_rad, period=2.0 * np.pi)
-    clearance = np.linalg.norm(body, axis=-1) - rad_wg
-    if clearance.min() <= 0.0:
+    rod_wg = float((np.linalg.norm(body, axis=-1) - rad_wg).min())
+    return Clearances(roller_gap, roller_rod, rods_cross, rod_wg)
+
+
+def check_clearances(design, samples: int = 720) -> None:
+    """Raise :class:`DesignError` if neighbouring rollers or rods collide, or a rod cuts the WG.
+
+    The clearances are those of :func:`clearances`; each must be positive.
+    """
+    c = clearances(design, samples)
+    r = design.roller_radius
+    if c.roller_gap_mm <= 0.0:
         raise DesignError(
-            f"rod_length={l:g} mm: the swing rod cuts into the wave generator "
-            f"(penetration {-clearance.min():.3f} mm); lengthen rod_length or reduce base_radius"
+            f"roller_radius={r:g} mm: neighbouring rollers collide, their centres come within "
+            f"{c.roller_gap_mm + 2.0 * r:.3f} mm < 2 r = {2 * r:g} mm (fewer movable_teeth, a larger distribution_radius "
+            f"or a smaller roller)"
+        )
+    if c.roller_rod_mm <= 0.0:
+        raise DesignError(
+            f"roller_radius={r:g} mm: a roller hits the neighbouring swing rod, clearance "
+            f"{c.roller_rod_mm:.3f} mm <= 0"
+        )
+    if c.rods_cross:
+        raise DesignError(
+            f"rod_length={design.rod_length:g} mm: neighbouring swing rods cross during the cycle "
+            f"(fewer movable_teeth, a shorter rod or a smaller swing_coefficient)"
+        )
+    if c.rod_wg_mm <= 0.0:
+        raise DesignError(
+            f"rod_length={design.rod_length:g} mm: the swing rod cuts into the wave generator "
+            f"(penetration {-c.rod_wg_mm:.3f} mm); lengthen rod_length or reduce base_radius"
         )
 
 

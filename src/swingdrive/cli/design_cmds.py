@@ -46,20 +46,38 @@ def _unit(key: str) -> str:
 
 
 
+def _check_value(check) -> str:
+    if check.value is None:
+        return "-"
+    if check.unit == "":
+        return f"{check.value:g}"
+    return f"{_fmt(check.value)} {check.unit}"
+
+
 def cmd_design(args) -> int:
+    from swingdrive.checks import design_checks
     from swingdrive.kinematics import design_summary
 
     design = load_config(args.config).design
     summary = design_summary(design)
-    if summary["undercut"] and args.strict:
-        raise DesignError("; ".join(summary["warnings"]) + " (--strict)")
+    checks = design_checks(design)
+    failed = [c for c in checks if c.status == "fail"]
+    if failed and args.strict:
+        rest = f"; also failing: {', '.join(c.name for c in failed[1:])}" if failed[1:] else ""
+        raise DesignError(f"{failed[0].name}: {failed[0].message}{rest} (--strict)")
     for message in summary["warnings"]:
         warn(message)
     if args.json:
-        print_json(summary)
+        print_json({**summary, "checks": [c.to_dict() for c in checks]})
     else:
         print_table([[k, f"{_fmt(v)} {_unit(k)}".rstrip()] for k, v in summary.items() if k != "warnings"],
                     headers=["quantity", "value"])
+        print()
+        print_table([[c.name, c.status.upper(), _check_value(c), c.limit] for c in checks],
+                    headers=["design check", "status", "value", "limit"])
+        for c in checks:
+            if c.status != "pass":
+                print(f"{c.status.upper()}: {c.name}: {c.message}")
     return 0
 
 
@@ -184,7 +202,7 @@ def register(subparsers) -> None:
     p = subparsers.add_parser("design", help="check a design and report its derived quantities and undercut")
     add_config_argument(p)
     p.add_argument("--json", action="store_true", help="machine-readable output on stdout")
-    p.add_argument("--strict", action="store_true", help="treat undercut of either profile as an error")
+    p.add_argument("--strict", action="store_true", help="exit 2 if any design check fails (coverage, self-locking, undercut, ...)")
     p.set_defaults(func=cmd_design)
 
     p = subparsers.add_parser("kinematics", help="mesh state of one tooth at given WG angles")
