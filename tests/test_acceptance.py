@@ -168,7 +168,7 @@ def test_te_without_valid_points_prints_no_nan(capsys):
 
 def test_design_table_states_units(capsys):
     assert main(["design"]) == 0
-    rows = {line.split()[0]: line.split()[1:] for line in capsys.readouterr().out.splitlines()[2:]}
+    rows = {line.split()[0]: line.split()[1:] for line in capsys.readouterr().out.splitlines()[2:] if line.strip()}  # the checks table follows a blank line
     assert rows["distribution_radius"] == ["48", "mm"] and rows["swing_coefficient"] == ["0.18", "rad"]
     assert rows["beta0_deg"][-1] == "deg" and rows["wg_pressure_angle_deg"][-1] == "deg"
     assert rows["ring_teeth"] == ["12"] and rows["ratio"] == ["6"]
