@@ -1,4 +1,4 @@
-"""Configuration files (TOML): ``[design]``, ``[errors]``, ``[tolerances]``.
+"""Configuration files (TOML): ``[design]``, ``[errors]``, ``[tolerances]``, ``[rig]``, ``[report]``.
 
 One file describes a drive and what is wrong with it. Every key is checked: an unknown or
 misspelt key is an error that names it and lists the valid ones, never silently ignored. An empty
@@ -24,7 +24,7 @@ else:  # pragma: no cover
 from swingdrive.design import Design
 from swingdrive.exceptions import ConfigError
 
-SECTIONS = ("design", "errors", "tolerances", "rig")
+SECTIONS = ("design", "errors", "tolerances", "rig", "report")
 
 
 def check_keys(table: dict, allowed, where: str) -> None:
@@ -64,6 +64,7 @@ class Config:
     tolerances: dict = field(default_factory=dict)
     rig: dict = field(default_factory=dict)
     path: Path | None = None
+    report: dict = field(default_factory=dict)  # title block and requirements of a report (swingdrive.report.meta)
 
 
 def parse_config(data: dict, path: Path | None = None) -> Config:
@@ -77,6 +78,7 @@ def parse_config(data: dict, path: Path | None = None) -> Config:
         tolerances=dict(data.get("tolerances", {})),
         rig=dict(data.get("rig", {})),
         path=path,
+        report=dict(data.get("report", {})),
     )
 
 
@@ -126,6 +128,7 @@ def validate_config(cfg: Config) -> Config:
         ("errors", "swingdrive.te.errors", "errors_from_table", lambda f: f(cfg.errors, cfg.design, base_dir=base)),
         ("tolerances", "swingdrive.analysis.tolerance", "tolerances_from_table", lambda f: f(cfg.tolerances, cfg.design)),
         ("rig", "swingdrive.rig.virtual", "rig_from_options", lambda f: f(cfg.rig)),
+        ("report", "swingdrive.report.meta", "report_meta_from_table", lambda f: f(cfg.report)),
     )
     for section, module, name, call in checks:
         if not getattr(cfg, section):

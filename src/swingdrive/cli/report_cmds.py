@@ -24,9 +24,14 @@ def cmd_report(args) -> int:
         raise ConfigError(f"--samples={args.samples}: must be an integer >= 1")
     if args.seed is not None and args.seed < 0:
         raise ConfigError(f"--seed={args.seed}: must be an integer >= 0")
-    opts = ReportOptions(model=args.model, combine=args.combine, tooth=args.tooth,
-                         step_deg=positive_float(args.step_deg, "--step-deg", "deg"), samples=args.samples, seed=args.seed)
+    from swingdrive.report.meta import report_meta_from_table
+
+    step = positive_float(args.step_deg, "--step-deg", "deg")
     cfg = load_config(args.config)
+    meta = report_meta_from_table(cfg.report).override(project=args.project, part=args.part, revision=args.revision,
+                                                       author=args.author, date=args.date)
+    opts = ReportOptions(model=args.model, combine=args.combine, tooth=args.tooth, step_deg=step, samples=args.samples,
+                         seed=args.seed, meta=meta)
     result = build_report(cfg, args.out, recording=args.recording, pdf=args.pdf, options=opts)
     if args.json:
         print_json(result)
@@ -73,6 +78,9 @@ def register(subparsers) -> None:
     p.add_argument("--step-deg", default="0.5", help="WG step of the TE curves [deg] (default 0.5)")
     p.add_argument("--samples", type=int, default=None, help="Monte-Carlo assemblies (default 20000)")
     p.add_argument("--seed", type=int, default=None, help="seed of the Monte Carlo (default 0)")
+    for name, what in (("project", "project"), ("part", "part (drive) name"), ("revision", "revision"),
+                       ("author", "author"), ("date", "date (default today)")):
+        p.add_argument(f"--{name}", default=None, help=f"title block: {what} (overrides [report].{name})")
     p.add_argument("--json", action="store_true", help="machine-readable summary on stdout")
     p.set_defaults(func=cmd_report)
 

@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from swingdrive.cli.common import add_config_argument, load_config_warned, out_path, parse_angle_list, plot_path, print_json, print_table, to_jsonable
+from swingdrive.resolution import te_arcsec, te_note
 from swingdrive.exceptions import ConfigError
 
 
@@ -54,8 +55,8 @@ def cmd_te(args) -> int:
         return 0
     v = res.te[res.valid]
 
-    def arcsec(rad):  # no valid point: "-", never "nan"
-        return f"{math.degrees(rad) * 3600:.3f}" if v.size else "-"
+    def arcsec(rad):  # no valid point: "-", never "nan"; round-off below the resolution: 0
+        return f"{te_arcsec(math.degrees(rad) * 3600):.3f}" if v.size else "-"
 
     none = "" if v.size else " (no valid point)"
     rows = [
@@ -72,6 +73,7 @@ def cmd_te(args) -> int:
                      "no contact exists (roller wedged near a dwell); left out"])
     print(f"transmission error: model {res.model}, combine {res.combine}")
     print_table(rows, ["quantity", "value", "unit / note"])
+    print(te_note())
     for f, what in ((csv_path, "curve"), (png_path, "plot")):
         if f:
             print(f"{what} written to {f}")
@@ -159,12 +161,13 @@ def cmd_verify(args) -> int:
         return 0
     sizes = ver.sizes_mm
     print(f"linear vs exact, combine {args.combine}: max |difference| [arcsec] by error size [mm]")
-    rows = [[g] + [f"{math.degrees(x) * 3600:.2e}" for x in d] + [f"{ver.slopes[g]:.2f}" if ver.slopes[g] else "-"]
+    rows = [[g] + [f"{te_arcsec(math.degrees(x) * 3600):.2e}" for x in d] + [f"{ver.slopes[g]:.2f}" if ver.slopes[g] else "-"]
             for g, d in ver.linear_vs_exact.items()]
     print_table(rows, ["error"] + [f"{s:.0e}" for s in sizes] + ["slope"])
+    print(te_note())
     print("\npaper (eqs 1-27 as printed) vs exact, each error group scaled so that its largest parameter is 0.006 mm:")
-    rows = [[g, f"{v['exact_peak_to_peak_deg'] * 3600:.2f}", f"{(v['paper_peak_to_peak_deg'] or 0) * 3600:.2f}",
-             f"{(v['max_abs_difference_deg'] or 0) * 3600:.2f}",
+    rows = [[g, f"{te_arcsec(v['exact_peak_to_peak_deg'] * 3600):.2f}", f"{te_arcsec((v['paper_peak_to_peak_deg'] or 0) * 3600):.2f}",
+             f"{te_arcsec((v['max_abs_difference_deg'] or 0) * 3600):.2f}",
              f"{v['correlation']:.3f}" if v["correlation"] is not None else "-",
              f"{v['sign_agreement']:.2f}" if v["sign_agreement"] is not None else "-"]
             for g, v in ver.paper_vs_exact.items()]

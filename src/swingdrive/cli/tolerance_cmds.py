@@ -162,8 +162,11 @@ def cmd_sensitivity(args) -> int:
         print(f"Sobol indices of TE {res.metric} over the error groups: N = {res.samples} ({res.evaluations} runs), "
               f"model {res.model}, combine {res.combine}, {int(res.confidence * 100)} % intervals")
         order = np.argsort(-res.ST)
-        print_table([[res.groups[k], f"{res.S1[k]:.3f} +- {res.S1_conf[k]:.3f}", f"{res.ST[k]:.3f} +- {res.ST_conf[k]:.3f}"]
+        from swingdrive.resolution import index, index_note
+
+        print_table([[res.groups[k], f"{index(res.S1[k]):.3f} +- {res.S1_conf[k]:.3f}", f"{index(res.ST[k]):.3f} +- {res.ST_conf[k]:.3f}"]
                      for k in order], ["error group", "S1 (first order)", "ST (total order)"])
+        print(index_note())
     if png_path:
         print(f"plot written to {png_path}")
     return 0

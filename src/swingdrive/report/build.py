@@ -1,21 +1,27 @@
-"""One self-contained HTML report of a drive (and optionally a PDF of the same content).
+"""The report of a drive: one self-contained HTML file and an A4 PDF laid out as a document.
 
-What an engineer sends a colleague: the design and its checks, a picture of the drive, the
-profiles, the transmission error of each component error and of all together (three models
-overlaid), the tolerance study and the sensitivity indices when the config has ``[tolerances]``,
-and the comparison with a rig recording when one is given. Every figure is a PNG embedded as a
-``data:`` URI and the style sheet is inline, so the file opens anywhere, offline, and can be
-mailed as it is. The PDF (matplotlib ``PdfPages``, no external tool) holds a text page of the
-tables and one page per figure.
+What a supplier sends a customer: a title block (project, part, revision, author, date), a results
+summary first (each requirement, its limit, the value found, pass / warn / fail), then the design
+and its checks, drawings of the drive and its profiles, the transmission error of each component
+error and of all together under the three models, the paper's figures recomputed with the paper's
+stated values drawn on them, the loaded drive when the library has it, the tolerance study and the
+sensitivity indices when the config has ``[tolerances]``, the comparison with a rig recording when
+one is given, and an appendix of the raw quantities (the library's own keys, full precision).
 
-Nothing here computes the model: sections call the library (see :mod:`swingdrive.report.data`),
-and a section whose library part is not installed is replaced by a note saying so.
+The content is built once as a list of :class:`Section` objects made of plain blocks
+(:class:`Para`, :class:`Table`, :class:`Figure`). The HTML is rendered from a Jinja2 template
+(``templates/report.html.j2``, every figure a PNG ``data:`` URI, the style sheet inline, so the file
+opens anywhere offline); the PDF is laid out by ReportLab (:mod:`swingdrive.report.pdf`): A4 pages,
+headers, footers and page numbers, each figure kept with its caption and each table with its title.
+
+Numbers in the body have four significant figures (:func:`swingdrive.report.names.num`), TE is in
+arc-seconds and values below the model's resolution are shown as 0 (stated once, in the TE
+section; :mod:`swingdrive.resolution`). Nothing here computes the model: sections call the library.
 """
 
 from __future__ import annotations
 
 import datetime as _dt
-import html
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -27,25 +33,128 @@ from swingdrive.exceptions import ConfigError
 from swingdrive.report import data as D
 from swingdrive.report import figures as F
 from swingdrive.report import sections_opt as OPT
+from swingdrive.report.meta import ReportMeta, report_meta_from_table
+from swingdrive.report.names import (
+    COMBINE_NAMES,
+    DERIVED_KEYS,
+    DIMENSION_KEYS,
+    GROUP_NAMES,
+    MODEL_NAMES,
+    design_row,
+    num,
+)
+from swingdrive.resolution import te_arcsec, te_note
 
 ARCSEC = 3600.0
+STATUS_WORDS = {"pass": "PASS", "warn": "WARN", "fail": "FAIL", "info": "-"}
+
+
+# --- content model ---------------------------------------------------------------------------------
+
+@dataclass
+class Para:
+    """A paragraph of plain text; ``kind`` is ``text``, ``note`` (an omission) or ``warning``."""
+
+    text: str
+    kind: str = "text"
+
+
+@dataclass
+class Table:
+    """A table of text cells with a title above it.
+
+    ``status_col`` is the index of a pass / warn / fail column (coloured); ``widths`` are relative
+    column widths for the PDF; ``wrap`` columns are set as wrapping paragraphs.
+    """
+
+    title: str
+    headers: list
+    rows: list
+    status_col: int | None = None
+    widths: list | None = None
+    mono: bool = False
+
+    def __post_init__(self):
+        self.rows = [[_cell(c) for c in r] for r in self.rows]
+
+
+@dataclass
+class Figure:
+    """A matplotlib figure with its caption (always below it, never on it)."""
+
+    fig: object
+    caption: str
+    number: int = 0
+    _png: bytes | None = None
+
+    @property
+    def png(self) -> bytes:
+        """The figure as PNG, rendered once for the HTML and the PDF (:data:`figures.FIGURE_DPI`)."""
+        if self._png is None:
+            self._png = F.png_bytes(self.fig, F.FIGURE_DPI)
+        return self._png
+
+    @property
+    def data_uri(self) -> str:
+        import base64
+
+        return "data:image/png;base64," + base64.b64encode(self.png).decode("ascii")
 
 
 @dataclass
 class Section:
-    """A part of the report: an anchor id, a title, HTML body, the figures (for the PDF) and text lines."""
+    """A part of the report: an anchor id, a title, blocks; ``note`` is set when the section is omitted."""
 
     id: str
     title: str
-    body: str = ""
-    figures: list = field(default_factory=list)  # (caption, matplotlib Figure)
-    lines: list = field(default_factory=list)  # plain-text summary for the PDF
-    note: str | None = None  # set when the section is omitted
+    blocks: list = field(default_factory=list)
+    note: str | None = None
+    appendix: bool = False
+
+    @property
+    def figures(self) -> list:
+        return [b for b in self.blocks if isinstance(b, Figure)]
+
+
+@dataclass
+class Requirement:
+    """A row of the results summary."""
+
+    requirement: str
+    limit: str
+    value: str
+    status: str  # pass | warn | fail | info
+
+
+def _cell(c) -> str:
+    if isinstance(c, str):
+        return c
+    return num(c)
+
+
+def pretty(text: str) -> str:
+    """Library text (ASCII for terminals) with the symbols a document uses: <= as ≤, mu as μ, beta0 as β0."""
+    for a, b in (("<=", "≤"), (">=", "≥"), ("+-", "±"), ("mu = ", "μ = "), ("beta0", "β0")):
+        text = text.replace(a, b)
+    return text
+
+
+def check_value(c) -> str:
+    """A check's value with its unit; counts as integers."""
+    if c.value is None:
+        return "-"
+    if c.unit == "" and float(c.value).is_integer():
+        return str(int(c.value))
+    return f"{num(c.value)} {c.unit}".strip()
 
 
 @dataclass
 class ReportOptions:
-    """Choices of a report. ``model``/``combine`` are those of :func:`swingdrive.te.transmission_error`."""
+    """Choices of a report. ``model``/``combine`` are those of :func:`swingdrive.te.transmission_error`.
+
+    ``meta`` is the title block and the requirements (:class:`~swingdrive.report.meta.ReportMeta`);
+    ``None`` takes the config's ``[report]`` table.
+    """
 
     model: str = "linear"
     combine: str = "loaded"
@@ -55,205 +164,289 @@ class ReportOptions:
     samples: int | None = None  # Monte-Carlo assemblies (None: the library default)
     seed: int | None = None
     paper_errors_if_empty: bool = True  # no [errors] -> the paper's study conditions (False: an ideal drive)
-
-
-# --- small HTML helpers -----------------------------------------------------------------------------
-
-def esc(x) -> str:
-    return html.escape(str(x), quote=True)
-
-
-def fmt(v) -> str:
-    if isinstance(v, bool) or v is None:
-        return str(v)
-    if isinstance(v, (float, np.floating)):
-        v = float(v)
-        return "inf" if math.isinf(v) else ("nan" if math.isnan(v) else f"{v:.6g}")
-    if isinstance(v, (list, tuple, np.ndarray)):
-        return "[" + ", ".join(fmt(x) for x in v) + "]"
-    return str(v)
-
-
-def table(rows, headers=None, cls="") -> str:
-    out = [f'<table class="{esc(cls)}">']
-    if headers:
-        out.append("<thead><tr>" + "".join(f"<th>{esc(h)}</th>" for h in headers) + "</tr></thead>")
-    out.append("<tbody>")
-    for row in rows:
-        out.append("<tr>" + "".join(f"<td>{esc(fmt(c))}</td>" for c in row) + "</tr>")
-    out.append("</tbody></table>")
-    return "".join(out)
-
-
-def figure_html(fig, caption: str) -> str:
-    return f'<figure><img alt="{esc(caption)}" src="{F.png_data_uri(fig)}"><figcaption>{esc(caption)}</figcaption></figure>'
-
-
-def note_html(text: str) -> str:
-    return f'<p class="note">{esc(text)}</p>'
-
-
-def _lines_of(rows, headers) -> list[str]:
-    rows = [[fmt(c) for c in r] for r in rows]
-    allrows = [list(headers)] + rows
-    widths = [max(len(str(r[i])) for r in allrows) for i in range(len(headers))]
-    return ["  ".join(str(c).ljust(w) for c, w in zip(r, widths)) for r in allrows]
+    paper_section: bool = True  # the paper's figures recomputed with its stated values
+    meta: ReportMeta | None = None
 
 
 # --- sections -------------------------------------------------------------------------------------
 
-SUMMARY_UNITS = {
-    "distribution_radius": "mm", "rod_length": "mm", "base_radius": "mm", "roller_radius": "mm",
-    "swing_coefficient": "rad",
-}
+
+def _figure(fig, caption) -> Figure:
+    return Figure(fig, caption)
 
 
-def section_design(cfg) -> Section:
+def section_design(cfg, req: list) -> Section:
+    from swingdrive.checks import design_checks
     from swingdrive.kinematics import design_summary
 
     s = design_summary(cfg.design)
-    warnings = list(s.get("warnings", []))
-    rows = [[k, v, SUMMARY_UNITS.get(k, "mm" if k.endswith("_mm") else "deg" if k.endswith("_deg") else
-                                      "rad" if k.endswith("_rad") else "")]
-            for k, v in s.items() if k != "warnings"]
-    checks = [
-        ["ring profile undercut", "yes" if s["ring_undercut"] else "no", f"margin {s['ring_undercut_margin_mm']:.4g} mm"],
-        ["wave generator profile undercut", "yes" if s["wg_undercut"] else "no", f"margin {s['wg_undercut_margin_mm']:.4g} mm"],
-        ["swing coefficient below the undercut limit", "yes" if s["swing_coefficient_margin_rad"] > 0 else "no",
-         f"limit {fmt(s['undercut_limit_swing_coefficient_rad'])} rad"],
-        ["best ring transmission angle", f"{s['ring_max_transmission_angle_deg']:.3g} deg", "90 deg - min ring pressure angle"],
-    ]
-    body = "<h3>Checks</h3>" + table(checks, ["check", "result", "detail"], "checks")
-    if warnings:
-        body += "".join(f'<p class="warning">warning: {esc(w)}</p>' for w in warnings)
-    else:
-        body += '<p class="ok">No warnings: both profiles are free of undercut.</p>'
-    body += "<h3>Dimensions and derived quantities</h3>" + table(rows, ["quantity", "value", "unit"])
+    checks = design_checks(cfg.design)
+    for c in checks:
+        req.append(Requirement(f"Design: {c.name}", pretty(c.limit), check_value(c), c.status))
     src = str(cfg.path) if cfg.path else "built-in paper drive (Wei 2020, sect. 5)"
-    body = f"<p>Configuration: <code>{esc(src)}</code></p>" + body
-    lines = [f"config: {src}"] + _lines_of(checks, ["check", "result", "detail"]) + [""] + \
-        [f"warning: {w}" for w in warnings] + _lines_of(rows, ["quantity", "value", "unit"])
-    return Section("design", "Design summary and checks", body, lines=lines)
+    blocks = [Para(f"Configuration: {src}. Lengths in mm, angles in degrees unless stated.")]
+    blocks.append(Table("Dimensions", ["quantity", "symbol", "value"], [design_row(k, s[k]) for k in DIMENSION_KEYS],
+                        widths=[5, 2, 2]))
+    blocks.append(Table("Derived quantities", ["quantity", "symbol", "value"], [design_row(k, s[k]) for k in DERIVED_KEYS],
+                        widths=[5, 2, 2]))
+    rows = [[c.name, pretty(c.limit), check_value(c), STATUS_WORDS[c.status], pretty(c.message)] for c in checks]
+    blocks.append(Table("Design checks (docs/design_checks.md states and justifies each limit)",
+                        ["check", "limit", "value", "status", "finding"], rows, status_col=3, widths=[3, 3.2, 1.4, 1, 4.4]))
+    for w in s.get("warnings", []):
+        blocks.append(Para(f"Warning: {w}", "warning"))
+    return Section("design", "Design and design checks", blocks)
 
 
-def section_drawing(cfg, opts: ReportOptions) -> Section:
-    sec = Section("drawing", "Drawing of the drive")
-    fig = F.drive_figure(cfg.design, math.radians(opts.wg_angle_deg))
-    cap = f"The assembled drive at WG angle {opts.wg_angle_deg:g} deg (rollers in lift drive the ring)."
-    sec.body = figure_html(fig, cap)
-    sec.figures.append((cap, fig))
-    return sec
+def section_geometry(cfg, opts: ReportOptions) -> Section:
+    fig1 = F.drive_figure(cfg.design, math.radians(opts.wg_angle_deg))
+    d = cfg.design
+    cap1 = (f"The assembled drive at WG angle {opts.wg_angle_deg:g}° (Zk = {d.ring_teeth}, Zh = {d.waves}, "
+            f"Zb = {d.movable_teeth}, i = {num(d.ratio)}, A = {num(d.swing_coefficient)} rad, {d.motion_law} law). "
+            f"Rollers in lift drive the ring.")
+    fig2 = F.profiles_figure(d)
+    cap2 = "Pitch curves (roller centre, dashed) and actual profiles (solid) of the wave generator and the ring, in their body frames."
+    return Section("geometry", "Drawings of the drive and its profiles", [_figure(fig1, cap1), _figure(fig2, cap2)])
 
 
-def section_profiles(cfg) -> Section:
-    sec = Section("profiles", "Profiles of the wave generator and the ring")
-    fig = F.profiles_figure(cfg.design)
-    cap = "Pitch curves and actual profiles in the body frames of the members."
-    sec.body = figure_html(fig, cap)
-    sec.figures.append((cap, fig))
-    return sec
+def _te_rows(results: dict, names: dict) -> list:
+    rows = []
+    for name, res in results.items():
+        v = res.te[res.valid]
+        mean = float(np.degrees(v.mean()) * ARCSEC) if v.size else float("nan")
+        rows.append([names.get(name, name), te_arcsec(mean), te_arcsec(np.degrees(res.peak_to_peak()) * ARCSEC),
+                     te_arcsec(np.degrees(res.max_abs()) * ARCSEC), f"{100 * float(np.mean(res.valid)):.1f} %"])
+    return rows
 
 
-def section_te(cfg, errors, from_file: bool, opts: ReportOptions) -> Section:
-    sec = Section("te", "Transmission error")
+TE_HEADS = ["mean offset [arcsec]", "peak-to-peak [arcsec]", "max |TE| [arcsec]", "valid share"]
+
+
+def section_te(cfg, errors, from_file: bool, opts: ReportOptions, req: list, meta: ReportMeta) -> tuple[Section, dict]:
     design = cfg.design
     kw = dict(combine=opts.combine, tooth=opts.tooth, step_deg=opts.step_deg)
-    origin = "errors of the config's [errors] table" if from_file else \
-        "no [errors] in the config: the paper's study conditions (every error 0.006 mm, phase 60 deg, Wei 2020 sect. 5)"
+    origin = ("the errors of the config's [errors] table" if from_file else
+              "no [errors] in the config: the paper's study conditions (every error 0.006 mm, phase 60°, Wei 2020 sect. 5)")
     groups = D.te_by_group(design, errors, model=opts.model, **kw)
+    sec = Section("te", "Transmission error")
     if not groups:
-        sec.body = note_html("Every error of [errors] is zero: the transmission error is identically zero.")
-        sec.lines = ["all errors zero: TE = 0"]
-        return sec
+        sec.blocks = [Para("Every error of [errors] is zero: the transmission error is identically zero.")]
+        return sec, {}
     models = D.te_models(design, errors, **kw)
-    what = f"combine = {opts.combine}" + (f", tooth {opts.tooth}" if opts.combine == "single" else "")
-    fig1 = F.te_groups_figure(groups, f"TE per error and combined, model {opts.model}, {what}")
-    fig2 = F.te_models_figure(models, f"Combined TE under the three models, {what}")
-    rows = [[r["name"], r["max_abs_arcsec"], r["peak_to_peak_arcsec"], r["valid_fraction"]] for r in D.te_table(groups)]
-    mrows = [[r["name"], r["max_abs_arcsec"], r["peak_to_peak_arcsec"], r["valid_fraction"]] for r in D.te_table(models)]
-    heads = ["error", "max |TE| [arcsec]", "peak-to-peak [arcsec]", "valid fraction"]
-    sec.body = (
-        f"<p>Source of the errors: {esc(origin)}. TE is positive when the output leads; points where the "
-        f"model is not valid (dwell points) are gaps. One ring revolution, WG step {opts.step_deg:g} deg.</p>"
-        + table(rows, heads) + figure_html(fig1, "TE of each error alone and of all together.")
-        + "<h3>Model comparison</h3>" + table(mrows, ["model"] + heads[1:])
-        + figure_html(fig2, "Combined TE: paper (eqs 25-27 as printed), linear (signed first order), exact (Newton).")
-    )
-    sec.figures += [("TE per error", fig1), ("TE per model", fig2)]
-    sec.lines = [f"errors: {origin}", f"model {opts.model}, {what}"] + _lines_of(rows, heads) + [""] + _lines_of(mrows, ["model"] + heads[1:])
+    what = COMBINE_NAMES.get(opts.combine, opts.combine) + (f", tooth {opts.tooth}" if opts.combine == "single" else "")
+    rows = _te_rows(groups, GROUP_NAMES)
+    mrows = _te_rows(models, MODEL_NAMES)
+    sec.blocks = [
+        Para(f"Source of the errors: {origin}. TE = η − φ/i is positive when the output leads. Points where the "
+             f"model is not valid (dwell points) are left out and drawn as gaps. One ring revolution, WG step "
+             f"{opts.step_deg:g}°. The mean offset is reported apart from the peak-to-peak: an error that shifts the "
+             f"output without ripple has a large mean and a small peak-to-peak. {te_note()}"),
+        Table(f"TE of each error alone and of all together: model {MODEL_NAMES.get(opts.model, opts.model)}, {what}",
+              ["error"] + TE_HEADS, rows, widths=[4, 2, 2, 2, 1.4]),
+        _figure(F.te_groups_figure(groups), f"TE of each error alone and of all together against the ring angle, "
+                                            f"model {opts.model}, {what}. Each panel is scaled to its own curve."),
+        Table(f"All errors together under the three models, {what}", ["model"] + TE_HEADS, mrows, widths=[4, 2, 2, 2, 1.4]),
+        _figure(F.te_models_figure(models), "All errors together: paper (eqs 25-27 as printed), linear (signed first "
+                                            "order) and exact (contact solved by Newton). The axis spans the curves, not 0."),
+    ]
+    comb = groups["combined"]
+    p2p = float(te_arcsec(np.degrees(comb.peak_to_peak()) * ARCSEC))
+    if meta.te_peak_to_peak_limit_arcsec is not None:
+        lim = meta.te_peak_to_peak_limit_arcsec
+        req.append(Requirement(f"TE peak-to-peak, all errors ({opts.model}, {opts.combine})", f"≤ {lim:g} arcsec",
+                               f"{num(p2p)} arcsec", "pass" if p2p <= lim else "fail"))
+    else:
+        req.append(Requirement(f"TE peak-to-peak, all errors ({opts.model}, {opts.combine})", "no limit given ([report])",
+                               f"{num(p2p)} arcsec", "info"))
+    return sec, {"groups": groups, "models": models}
+
+
+PAPER_STATED = {  # what Wei 2020 sect. 5 states about each of its Fig. 6a-g (MODEL.md sect. 8)
+    "wg_profile": {},
+    "wg_eccentricity": {"max_arcsec": 0.018 * ARCSEC},
+    "rod_eccentricity": {},
+    "rod_length": {"max_arcsec": 0.037 * ARCSEC},
+    "ring_eccentricity": {},
+    "ring_profile": {"peaks": 12},
+    "combined": {"half_wg_rev": True},
+}
+
+
+def _g(x) -> str:
+    """A ratio that is a whole number in the paper's statements (6, 12) prints as one; otherwise four figures."""
+    return "-" if x is None else (str(int(x)) if float(x).is_integer() else num(x))
+
+
+def section_paper(opts: ReportOptions) -> Section:
+    """Wei 2020 Fig. 6a-g recomputed on the paper's drive, TE in arcsec, the paper's stated values drawn."""
+    from swingdrive.design import PAPER_DESIGN
+    from swingdrive.te.study import GROUP_LABELS, PAPER_CLAIMS, paper_study
+
+    models = ("paper", "linear", "exact")
+    st = paper_study(PAPER_DESIGN, models=models, combine="single", step_deg=opts.step_deg)
+    by = {r["error"]: r for r in st.rows}
+    sec = Section("paper", "Comparison with the paper (Wei 2020, sect. 5)")
+    sec.blocks.append(Para(
+        "The paper's drive (not necessarily the drive of this report) under the paper's conditions: each error type alone "
+        "at 0.006 mm and phase 60°, then all together, one tooth followed over a ring revolution, as the paper draws its "
+        "Fig. 6a-g. The paper states its values in degrees; they are drawn here in arc-seconds (1° = 3600″)."))
+    rows = []
+    for g in ("rod_length", "wg_eccentricity"):
+        stated = PAPER_CLAIMS[f"max_{g}_deg"] * ARCSEC
+        rows.append([f"max |TE|, {GROUP_NAMES[g].lower()}", f"{num(stated)}″",
+                     f"{num(by[g]['paper_max_abs_deg'] * ARCSEC)}″", f"{num(by[g]['exact_max_abs_deg'] * ARCSEC)}″"])
+    rank = st.ranking
+    rows.append(["largest influence", GROUP_NAMES[PAPER_CLAIMS["most_influential"]],
+                 GROUP_NAMES[rank["paper"]["by_max_abs"][0]], GROUP_NAMES[rank["exact"]["by_max_abs"][0]]])
+    rows.append(["eccentric errors, largest to least", ", ".join(GROUP_NAMES[g] for g in PAPER_CLAIMS["eccentric_ranking"]),
+                 ", ".join(GROUP_NAMES[g] for g in rank["paper"]["eccentric"]),
+                 ", ".join(GROUP_NAMES[g] for g in rank["exact"]["eccentric"])])
+    fp, fe = st.facts["paper"], st.facts["exact"]
+    rows.append(["period ratio, WG against ring eccentricity", str(PAPER_CLAIMS["period_ratio_wg_vs_ring_eccentric"]),
+                 _g(fp["period_ratio_wg_vs_ring_eccentric"]), _g(fe["period_ratio_wg_vs_ring_eccentric"])])
+    rows.append(["ring profile error: peaks per ring revolution", str(PAPER_CLAIMS["ring_profile_peaks_per_ring_rev"]),
+                 str(fp["ring_profile_local_maxima_per_ring_rev"]), str(fe["ring_profile_local_maxima_per_ring_rev"])])
+    rows.append(["all errors: repeats per ring revolution", str(PAPER_CLAIMS["combined_repeats_per_ring_rev"]),
+                 str(fp["combined_repeats_per_ring_rev"]), str(fe["combined_repeats_per_ring_rev"])])
+    sec.blocks.append(Table("What Wei 2020 states and what the models give (paper's drive, one tooth)",
+                            ["quantity", "Wei 2020 states", "paper model", "exact model"], rows, widths=[4, 3, 2.5, 2.5]))
+    for k, g in enumerate(GROUP_LABELS):
+        fig = F.paper_figure(st.curves, g, models, PAPER_STATED.get(g, {}), PAPER_DESIGN.ratio)
+        stated = PAPER_STATED.get(g, {})
+        what = ("; the dash-dot lines are the paper's stated maximum" if "max_arcsec" in stated else
+                "; triangles mark the local maxima against the paper's 12" if "peaks" in stated else
+                "; dotted lines mark half WG revolutions" if stated.get("half_wg_rev") else "; the paper states no value for it")
+        sec.blocks.append(_figure(fig, f"Wei 2020 Fig. 6{'abcdefg'[k]} recomputed: {GROUP_NAMES[g].lower()}, tooth 0, "
+                                       f"TE [arcsec]{what}."))
     return sec
+
+
+def _raw(v) -> str:
+    """Full-precision text of a raw value (numpy scalars as plain Python numbers)."""
+    if isinstance(v, (list, tuple)):
+        return ", ".join(_raw(x) for x in v)
+    if isinstance(v, np.generic):
+        v = v.item()
+    return repr(v)
+
+
+def section_appendix(cfg, summary_raw: dict, checks, te: dict) -> Section:
+    """Raw quantities: the library's own keys and full-precision values."""
+    import json
+
+    sec = Section("appendix", "Appendix: raw quantities", appendix=True)
+    sec.blocks.append(Para("The library's own names and values at full precision, for traceability and for tools that "
+                           "read the report. The body of the report shows the same values rounded to four significant figures."))
+    rows = [[k, _raw(v)] for k, v in summary_raw.items() if k != "warnings"]
+    sec.blocks.append(Table("swingdrive.kinematics.design_summary", ["key", "value"], rows, widths=[4, 5], mono=True))
+    rows = [[c.name, c.status, _raw(c.value), c.unit] for c in checks]
+    sec.blocks.append(Table("swingdrive.checks.design_checks", ["name", "status", "value", "unit"], rows, widths=[5, 1.2, 3, 1], mono=True))
+    if te:
+        rows = []
+        for kind, results in te.items():
+            for name, res in results.items():
+                rows.append([kind, name, repr(float(res.peak_to_peak())), repr(float(res.max_abs())), str(int(res.valid.sum())), str(res.te.size)])
+        sec.blocks.append(Table("TE results [rad]", ["set", "name", "peak_to_peak", "max_abs", "valid", "points"], rows,
+                                widths=[1.3, 2.2, 3, 3, 1, 1], mono=True))
+    if cfg.path:
+        try:
+            text = Path(cfg.path).read_text(encoding="utf-8")
+        except OSError:
+            text = ""
+        if text:
+            sec.blocks.append(Table(f"Configuration file {Path(cfg.path).name}", ["line"], [[ln] for ln in text.splitlines()],
+                                    widths=[1], mono=True))
+    else:
+        sec.blocks.append(Para("Configuration: none (the paper's drive). Design: " + json.dumps(cfg.design.to_dict())))
+    return sec
+
+
+def section_loaded(cfg, errors, opts: ReportOptions, req: list) -> Section | None:
+    """The loaded drive (swingdrive.load) when the library has it; see :mod:`swingdrive.report.sections_opt`."""
+    return OPT.loaded_section(cfg, errors, opts, req)
 
 
 def _omitted(id_, title, note) -> Section:
-    return Section(id_, title, note_html(note), lines=[note], note=note)
+    return Section(id_, title, [Para(note, "note")], note=note)
+
+
+def summary_section(req: list, meta: ReportMeta) -> Section:
+    req = sorted(req, key=lambda r: r.requirement.startswith("Design: "))  # performance first, then the design rules
+    rows = [[r.requirement, r.limit, r.value, STATUS_WORDS[r.status]] for r in req]
+    n_fail = sum(r.status == "fail" for r in req)
+    n_warn = sum(r.status == "warn" for r in req)
+    verdict = ("FAIL: " + ", ".join(r.requirement for r in req if r.status == "fail") if n_fail else
+               f"PASS with {n_warn} warning{'s' if n_warn != 1 else ''}" if n_warn else "PASS: every requirement is met")
+    return Section("summary", "Results summary", [
+        Para(f"Overall: {verdict}.", "warning" if n_fail else "text"),
+        Table("Requirements, limits and results", ["requirement", "limit", "value", "status"], rows, status_col=3,
+              widths=[5, 4, 2, 1]),
+    ])
 
 
 def collect_sections(cfg, recording=None, opts: ReportOptions | None = None) -> list[Section]:
-    """Every section of the report, in order; omitted sections carry a :attr:`Section.note`."""
+    """Every section of the report, in order (results summary first); omitted sections carry a :attr:`Section.note`."""
+    from swingdrive.checks import design_checks
+    from swingdrive.kinematics import design_summary
+
     opts = opts or ReportOptions()
+    meta = (opts.meta or report_meta_from_table(getattr(cfg, "report", {}))).with_date()
     errors, from_file = D.config_errors(cfg, fallback=opts.paper_errors_if_empty)
-    sections = [section_design(cfg), section_drawing(cfg, opts), section_profiles(cfg), section_te(cfg, errors, from_file, opts)]
+    req: list[Requirement] = []
+    sections = [section_design(cfg, req), section_geometry(cfg, opts)]
+    te_sec, te = section_te(cfg, errors, from_file, opts, req, meta)
+    sections.append(te_sec)
+    if opts.paper_section:
+        sections.append(section_paper(opts))
+    loaded = section_loaded(cfg, errors, opts, req)
+    if loaded is not None:
+        sections.append(loaded)
     if cfg.tolerances:
-        sections += OPT.tolerance_sections(cfg, opts)
+        sections += OPT.tolerance_sections(cfg, opts, req, meta)
     else:
         sections.append(_omitted("tolerance", "Tolerance study", "No [tolerances] table in the config: tolerance study and sensitivity omitted."))
     if recording is not None:
-        sections.append(OPT.rig_section(cfg, errors, recording, opts))
+        sections.append(OPT.rig_section(cfg, errors, recording, opts, req))
+    sections.append(section_appendix(cfg, design_summary(cfg.design), design_checks(cfg.design), te))
+    sections.insert(0, summary_section(req, meta))
+    n = 0
+    for s in sections:
+        for b in s.blocks:
+            if isinstance(b, Figure):
+                n += 1
+                b.number = n
     return sections
 
 
 # --- output -----------------------------------------------------------------------------------------
 
-CSS = """
-body{font-family:system-ui,-apple-system,Segoe UI,Roboto,sans-serif;margin:0 auto;max-width:1000px;padding:1em 2em;color:#222;line-height:1.4}
-h1{border-bottom:2px solid #1f77b4;padding-bottom:.2em}h2{margin-top:2em;border-bottom:1px solid #ccc}
-table{border-collapse:collapse;margin:.6em 0;font-size:.9em}td,th{border:1px solid #ccc;padding:.2em .6em;text-align:left}
-th{background:#f0f4f8}tbody tr:nth-child(even){background:#fafafa}
-figure{margin:1em 0}figure img{max-width:100%;border:1px solid #eee}figcaption{font-size:.85em;color:#555}
-.note{background:#fff8e1;border-left:4px solid #f0b400;padding:.4em .8em}
-.warning{background:#fdecea;border-left:4px solid #d62728;padding:.4em .8em}
-.ok{color:#2a7a2a}nav ul{columns:2}code{background:#f4f4f4;padding:0 .2em}
-"""
+
+def _env():
+    import jinja2
+
+    env = jinja2.Environment(loader=jinja2.PackageLoader("swingdrive.report", "templates"),
+                             autoescape=jinja2.select_autoescape(["html", "j2"]), trim_blocks=True, lstrip_blocks=True)
+    env.tests.update(para=lambda b: isinstance(b, Para), table=lambda b: isinstance(b, Table),
+                     figure=lambda b: isinstance(b, Figure), numeric_text=_is_numeric_text)
+    return env
 
 
-def render_html(sections: list[Section], title: str) -> str:
-    now = _dt.datetime.now().strftime("%Y-%m-%d %H:%M")
-    toc = "".join(f'<li><a href="#{esc(s.id)}">{esc(s.title)}</a>{" (omitted)" if s.note else ""}</li>' for s in sections)
-    body = "".join(f'<section id="{esc(s.id)}"><h2>{esc(s.title)}</h2>{s.body}</section>' for s in sections)
-    return (
-        "<!DOCTYPE html><html lang=\"en\"><head><meta charset=\"utf-8\">"
-        f"<title>{esc(title)}</title><style>{CSS}</style></head><body>"
-        f"<h1>{esc(title)}</h1><p>swingdrive {esc(__version__)}, {esc(now)}. Model: Wei, Jin, Yi 2020, "
-        "<i>Research on the transmission error of swing-rod movable teeth transmission system</i>.</p>"
-        f"<nav><ul>{toc}</ul></nav>{body}</body></html>\n"
+def _is_numeric_text(text) -> bool:
+    """A cell that is a number (optionally with a unit or %): right-aligned in the HTML tables."""
+    head = str(text).split(" ")[0].replace("−", "-").rstrip("″°%")
+    try:
+        float(head)
+    except ValueError:
+        return False
+    return True
+
+
+def render_html(sections: list[Section], title: str, meta: ReportMeta | None = None) -> str:
+    """The report as one HTML document (Jinja2 template ``report.html.j2``)."""
+    meta = (meta or ReportMeta()).with_date()
+    return _env().get_template("report.html.j2").render(
+        title=title, meta=meta, sections=sections, version=__version__,
+        generated=_dt.datetime.now().strftime("%Y-%m-%d %H:%M"),
     )
-
-
-def write_pdf(sections: list[Section], path: Path, title: str) -> int:
-    """Text pages of the tables and one page per figure; returns the number of pages."""
-    import matplotlib.pyplot as plt
-    from matplotlib.backends.backend_pdf import PdfPages
-
-    pages = 0
-    lines = []
-    for s in sections:
-        lines += ["", f"== {s.title} =="] + [str(x) for x in s.lines]
-    per_page = 55  # monospace lines that fit an A4 text page at 8 pt
-    with PdfPages(path) as pdf:
-        for k in range(0, max(len(lines), 1), per_page):
-            fig = F.text_page(title if k == 0 else f"{title} (cont.)", lines[k:k + per_page])
-            pdf.savefig(fig)
-            plt.close(fig)
-            pages += 1
-        for s in sections:
-            for caption, fig in s.figures:
-                fig.suptitle(f"{s.title}: {caption}", fontsize=9, y=1.0)
-                pdf.savefig(fig, bbox_inches="tight")
-                pages += 1
-        info = pdf.infodict()
-        info["Title"] = title
-        info["Creator"] = f"swingdrive {__version__}"
-    return pages
 
 
 def build_report(config=None, out="report.html", recording=None, pdf: bool = False, *,
@@ -271,12 +464,15 @@ def build_report(config=None, out="report.html", recording=None, pdf: bool = Fal
     pdf : bool
         Also write the PDF.
     options : ReportOptions, optional
+    title : str, optional
+        Document title (default: "Transmission-error report", with the part).
 
     Returns
     -------
     dict
-        ``html`` (path), ``pdf`` (path or None), ``pdf_pages``, ``sections`` (ids) and ``omitted``
-        (notes of the sections that could not be produced).
+        ``html`` (path), ``pdf`` (path or None), ``pdf_pages``, ``sections`` (ids), ``omitted``
+        (notes of the sections that could not be produced), ``figures`` (count) and ``summary``
+        (the results-summary rows).
 
     Raises
     ------
@@ -293,24 +489,32 @@ def build_report(config=None, out="report.html", recording=None, pdf: bool = Fal
         raise ConfigError(f"--out={str(out)!r}: the folder {str(out.parent)!r} does not exist")
     if recording is not None and not Path(recording).is_file():
         raise ConfigError(f"--recording={str(recording)!r}: no such file")
-    title = title or f"swingdrive report: {cfg.path.name if cfg.path else 'paper drive'}"
+    options = options or ReportOptions()
+    meta = (options.meta or report_meta_from_table(cfg.report)).with_date()
+    options = ReportOptions(**{**options.__dict__, "meta": meta})
+    title = title or "Transmission-error report"
     sections = collect_sections(cfg, recording, options)
+    summary = next(s for s in sections if s.id == "summary").blocks[1].rows
     try:
-        out.write_text(render_html(sections, title), encoding="utf-8")
+        out.write_text(render_html(sections, title, meta), encoding="utf-8")
         pdf_path, pages = None, 0
         if pdf:
+            from swingdrive.report.pdf import write_pdf
+
             pdf_path = out.with_suffix(".pdf")
-            pages = write_pdf(sections, pdf_path, title)
+            pages = write_pdf(sections, pdf_path, title, meta)
     except OSError as exc:
         raise ConfigError(f"--out={str(out)!r}: cannot write the file ({exc.strerror or exc})") from None
     finally:
         for s in sections:
-            for _, fig in s.figures:
-                plt.close(fig)
+            for b in s.figures:
+                plt.close(b.fig)
     return {
         "html": str(out),
         "pdf": None if pdf_path is None else str(pdf_path),
         "pdf_pages": pages,
         "sections": [s.id for s in sections],
         "omitted": [s.note for s in sections if s.note],
+        "figures": sum(len(s.figures) for s in sections),
+        "summary": [dict(zip(("requirement", "limit", "value", "status"), r)) for r in summary],
     }

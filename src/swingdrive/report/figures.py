@@ -1,8 +1,14 @@
 """Figures of the report (matplotlib, Agg). Drawing only: every curve is a library result.
 
-The drive picture and the profile figure come from :mod:`swingdrive.plot.drawing`; the TE curves
-from :func:`swingdrive.plot.te_plots.plot_te`. The rig figures are :mod:`swingdrive.rig.plot`'s; the
-tolerance histogram and the Sobol bars are plain charts of the result's arrays.
+The drive picture and the profile figure come from :mod:`swingdrive.plot.drawing`, the tolerance
+and Sobol figures from :mod:`swingdrive.plot.tolerance_plots`, the rig figures from
+:mod:`swingdrive.rig.plot`. The TE figures are drawn here because a report needs what the quick
+plots do not: TE in arc-seconds, round-off below the model's resolution drawn as 0, axes scaled to
+the curves (a combined TE is not pulled toward 0), legends outside the curves and the paper's
+stated values drawn on its figures.
+
+Every figure leaves this module through :func:`finish`, which moves each legend outside its axes
+(to the right), so that no legend covers a curve, in the HTML and in the PDF alike.
 """
 
 from __future__ import annotations
@@ -16,107 +22,189 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from swingdrive.te.study import GROUP_LABELS  # noqa: E402
+from swingdrive.report.names import GROUP_NAMES, MODEL_NAMES  # noqa: E402
+from swingdrive.resolution import TE_RESOLUTION_ARCSEC, te_arcsec  # noqa: E402
 
-FIGURE_DPI = 100  # PNG resolution in the HTML: sharp on screen, ~100 kB per figure
+FIGURE_DPI = 160  # PNG resolution, one rendering for the HTML and the PDF: 1120 px across the A4 text frame
+WIDTH_IN = 7.0  # [in] figure width: the A4 text frame (174 mm) at 1:1, so 8 pt text prints at 8 pt
+ARCSEC_PER_DEG = 3600.0
+MODEL_STYLE = {"paper": dict(color="tab:orange", ls="--"), "linear": dict(color="tab:blue", ls="-"),
+               "exact": dict(color="k", ls=":")}
+
+plt.rcParams.update({"font.size": 8, "axes.titlesize": 9, "axes.labelsize": 8, "legend.fontsize": 7.5,
+                     "xtick.labelsize": 7.5, "ytick.labelsize": 7.5})
+
+
+def png_bytes(fig, dpi: int = FIGURE_DPI) -> bytes:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi, bbox_inches="tight")
+    return buf.getvalue()
 
 
 def png_data_uri(fig, dpi: int = FIGURE_DPI) -> str:
     """The figure as a ``data:image/png;base64,...`` URI (the report stays one self-contained file)."""
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=dpi, bbox_inches="tight")
-    return "data:image/png;base64," + base64.b64encode(buf.getvalue()).decode("ascii")
+    return "data:image/png;base64," + base64.b64encode(png_bytes(fig, dpi)).decode("ascii")
 
 
-def _label(group: str) -> str:
-    return GROUP_LABELS.get(group, group).split(" (")[0]
+def finish(fig, legend: str = "above"):
+    """Move every legend outside its axes so that none covers a curve.
+
+    ``legend="above"``: in rows above the axes (charts: every chart keeps the full width);
+    ``"right"``: to the right, top aligned (drawings with an equal aspect ratio).
+    """
+    for ax in fig.axes:
+        leg = ax.get_legend()
+        if leg is None:
+            continue
+        handles, labels = leg.legend_handles, [t.get_text() for t in leg.get_texts()]
+        leg.remove()
+        if legend == "right":
+            ax.legend(handles, labels, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0,
+                      fontsize=7.5, frameon=False)
+        else:
+            ax.set_title("")  # the legend takes the place above the axes; the caption carries the title
+            ax.legend(handles, labels, loc="lower left", bbox_to_anchor=(0.0, 1.01), borderaxespad=0.0,
+                      ncol=min(len(labels), 3), fontsize=7.5, frameon=False, columnspacing=1.2, handlelength=2.2)
+    sup = getattr(fig, "_suptitle", None)  # a suptitle is said again by the caption, which does not overprint
+    if sup is not None:
+        sup.set_visible(False)
+    fig.tight_layout()
+    return fig
+
+
+def _curve(res):
+    """Ring angle [deg] and TE [arcsec] of a TE result, gaps where the model is not valid, round-off as 0."""
+    y = np.where(res.valid, te_arcsec(np.asarray(res.te_deg) * ARCSEC_PER_DEG), np.nan)
+    return np.degrees(res.ring_angle), y
+
+
+def _scale_to(ax, ys, pad: float = 0.08):
+    """Y limits from the curves' own range (with a margin), never forced to include 0."""
+    vals = np.concatenate([np.asarray(y)[np.isfinite(y)] for y in ys]) if ys else np.array([])
+    if vals.size == 0:
+        return
+    lo, hi = float(vals.min()), float(vals.max())
+    span = hi - lo
+    if span < 10 * TE_RESOLUTION_ARCSEC:  # a flat curve: a window of +-1 arcsec around it
+        lo, hi, span = lo - 1.0, hi + 1.0, 2.0
+    ax.set_ylim(lo - pad * span, hi + pad * span)
 
 
 def drive_figure(design, wg_angle_rad: float = 0.0):
     from swingdrive.plot.drawing import plot_drive
 
-    return plot_drive(design, wg_angle_rad)
+    fig = plot_drive(design, wg_angle_rad)
+    fig.set_size_inches(WIDTH_IN, 4.6)
+    fig.axes[0].set_title("")
+    return finish(fig, "right")
 
 
 def profiles_figure(design):
     from swingdrive.plot.drawing import plot_profiles
 
-    return plot_profiles(design)
+    fig = plot_profiles(design)
+    fig.set_size_inches(WIDTH_IN, 4.6)
+    fig.axes[0].set_title("")
+    return finish(fig, "right")
 
 
-def te_groups_figure(results: dict, title: str):
-    """One panel per error group (and the combined error), TE [arcsec] against the ring angle."""
-    from swingdrive.plot.te_plots import plot_te
-
+def te_groups_figure(results: dict):
+    """One panel per error group (and all errors together): TE [arcsec] against the ring angle [deg]."""
     names = list(results)
-    fig, axes = plt.subplots(len(names), 1, figsize=(9, 1.9 * len(names) + 0.6), sharex=True, squeeze=False)
+    fig, axes = plt.subplots(len(names), 1, figsize=(WIDTH_IN, 1.25 * len(names) + 0.5), sharex=True, squeeze=False)
     for ax, name in zip(axes[:, 0], names):
-        plot_te(results[name], ax, label=_label(name), unit="arcsec")
-        ax.set_title(_label(name), fontsize=9, loc="left")
-        ax.set_xlabel("")
-    axes[-1, 0].set_xlabel("ring angle [deg]")
-    fig.suptitle(title, fontsize=10)
-    fig.tight_layout()
-    return fig
+        x, y = _curve(results[name])
+        ax.plot(x, y, lw=0.9, color="k" if name == "combined" else "tab:blue")
+        _scale_to(ax, [y])
+        ax.set_title(GROUP_NAMES.get(name, name), fontsize=8, loc="left", pad=2)
+        ax.set_ylabel("TE [arcsec]")
+        ax.grid(True, lw=0.3)
+    axes[-1, 0].set_xlabel("ring angle η [deg]")
+    axes[-1, 0].set_xlim(0, 360)
+    return finish(fig)
 
 
-def te_models_figure(results: dict, title: str):
-    """The combined TE of each model overlaid."""
-    from swingdrive.plot.te_plots import plot_te
-
-    fig, ax = plt.subplots(figsize=(9, 3.6))
+def te_models_figure(results: dict):
+    """The combined TE of each model overlaid, TE [arcsec] against the ring angle [deg]."""
+    fig, ax = plt.subplots(figsize=(WIDTH_IN, 2.8))
+    ys = []
     for model, res in results.items():
-        plot_te(res, ax, label=model, unit="arcsec")
-    ax.legend(loc="upper right", fontsize=8)
-    ax.set_title(title, fontsize=10)
-    fig.tight_layout()
-    return fig
+        x, y = _curve(res)
+        ys.append(y)
+        ax.plot(x, y, lw=1.0, label=MODEL_NAMES.get(model, model), **MODEL_STYLE.get(model, {}))
+    _scale_to(ax, ys)
+    ax.set_xlim(0, 360)
+    ax.set_xlabel("ring angle η [deg]")
+    ax.set_ylabel("TE [arcsec]")
+    ax.grid(True, lw=0.3)
+    ax.legend()
+    return finish(fig)
 
 
-def histogram_figure(values_arcsec, title: str, xlabel: str, marks: dict | None = None):
+def paper_figure(curves: dict, group: str, models, stated: dict, ratio: float):
+    """One of Wei 2020 Fig. 6a-g recomputed (one tooth over a ring revolution) with the paper's stated values drawn.
+
+    Parameters
+    ----------
+    curves : dict
+        ``{(group, model): TEResult}`` of :func:`swingdrive.te.study.paper_study`.
+    stated : dict
+        ``{"max_arcsec": value}`` draws the paper's stated maximum |TE| as dashed lines at +-value;
+        ``{"peaks": n}`` marks the local maxima of the exact (or last) model and states ``n``;
+        ``{"half_wg_rev": True}`` draws the half WG revolutions (the paper's "two identical changes
+        per WG revolution").
+    ratio : float
+        ``i``: a WG revolution is ``360 / i`` deg of ring angle.
+    """
+    fig, ax = plt.subplots(figsize=(WIDTH_IN, 2.3))
+    ys = []
+    for m in models:
+        x, y = _curve(curves[(group, m)])
+        ys.append(y)
+        ax.plot(x, y, lw=0.9, label=MODEL_NAMES.get(m, m), **MODEL_STYLE.get(m, {}))
+    if "max_arcsec" in stated:
+        v = stated["max_arcsec"]
+        ax.axhline(v, color="tab:red", lw=1.0, ls="-.", label=f"Wei 2020: max |TE| = {v / 3600:g}° = {v:.1f}″")
+        ax.axhline(-v, color="tab:red", lw=1.0, ls="-.")
+        ys.append(np.array([v, -v]))
+    if "peaks" in stated:
+        x, y = _curve(curves[(group, models[-1])])
+        yv = np.where(np.isfinite(y), y, -np.inf)
+        left, right = np.roll(yv, 1), np.roll(yv, -1)
+        peaks = np.isfinite(y) & (yv > left) & (yv >= right) & np.isfinite(np.roll(y, 1)) & np.isfinite(np.roll(y, -1))
+        ax.plot(x[peaks], y[peaks], "v", color="tab:red", ms=4,
+                label=f"local maxima: {int(peaks.sum())} (Wei 2020: {stated['peaks']} per ring rev.)")
+    if stated.get("half_wg_rev"):
+        step = 180.0 / ratio
+        for k, xv in enumerate(np.arange(step, 360.0, step)):
+            ax.axvline(xv, color="0.5", lw=0.6, ls=":", label="half WG revolutions (Wei 2020: two identical changes per WG rev.)" if k == 0 else None)
+    _scale_to(ax, ys)
+    ax.set_xlim(0, 360)
+    ax.set_xlabel("ring angle η [deg]")
+    ax.set_ylabel("TE [arcsec]")
+    ax.grid(True, lw=0.3)
+    ax.legend()
+    return finish(fig)
+
+
+def histogram_figure(values_arcsec, xlabel: str, marks: dict | None = None):
     """Histogram of a Monte-Carlo output, with optional vertical marks ``{label: value}``."""
-    fig, ax = plt.subplots(figsize=(8, 3.4))
+    fig, ax = plt.subplots(figsize=(WIDTH_IN, 2.8))
     v = np.asarray(values_arcsec, dtype=float)
     v = v[np.isfinite(v)]
     ax.hist(v, bins=min(60, max(10, int(np.sqrt(v.size)))), color="#4c72b0", alpha=0.8)
     for k, (label, x) in enumerate((marks or {}).items()):
-        ax.axvline(x, color=f"C{k + 1}", lw=1.2, label=f"{label} = {x:.3g}")
+        ax.axvline(x, color=f"C{k + 1}", lw=1.2, label=f"{label} = {x:.4g}")
     if marks:
-        ax.legend(fontsize=8)
+        ax.legend()
     ax.set_xlabel(xlabel)
     ax.set_ylabel("assemblies")
-    ax.set_title(title, fontsize=10)
     ax.grid(True, lw=0.3)
-    fig.tight_layout()
-    return fig
+    return finish(fig)
 
 
-def bar_figure(names, first, total=None, title: str = "", ylabel: str = "index"):
-    """Grouped bars: first-order and (optionally) total-order indices per input."""
-    fig, ax = plt.subplots(figsize=(max(6, 0.7 * len(names) + 2), 3.6))
-    x = np.arange(len(names))
-    w = 0.4 if total is not None else 0.7
-    ax.bar(x - (w / 2 if total is not None else 0), first, w, label="first order S1")
-    if total is not None:
-        ax.bar(x + w / 2, total, w, label="total ST")
-        ax.legend(fontsize=8)
-    ax.set_xticks(x)
-    ax.set_xticklabels(names, rotation=30, ha="right", fontsize=8)
-    ax.set_ylabel(ylabel)
-    ax.set_title(title, fontsize=10)
-    ax.grid(True, axis="y", lw=0.3)
-    fig.tight_layout()
-    return fig
-
-
-def text_page(title: str, lines: list[str]):
-    """A PDF page of text (the summary tables of the report)."""
-    fig = plt.figure(figsize=(8.27, 11.69))  # A4 portrait [in]
-    fig.text(0.07, 0.96, title, fontsize=14, weight="bold", va="top")
-    y = 0.92
-    for line in lines:
-        if y < 0.04:
-            break
-        fig.text(0.07, y, line, fontsize=8, family="monospace", va="top")
-        y -= 0.016
-    return fig
+def adopt(fig, height_in: float | None = None):
+    """A figure drawn elsewhere in the library, sized to the report's width, legends moved outside."""
+    w, h = fig.get_size_inches()
+    fig.set_size_inches(WIDTH_IN, height_in or h * WIDTH_IN / w)
+    return finish(fig)

@@ -1,10 +1,10 @@
-"""Report sections that rest on optional parts of the library: tolerance study, sensitivity, rig.
+"""Report sections that rest on optional parts of the library: tolerance study, sensitivity, rig, loaded drive.
 
 Each looks its library functions up when it runs (:func:`swingdrive.report.data.optional`); if a
 part is missing the section is replaced by a note, so that a report of a design never fails
 because an analysis package is absent. A user mistake in the inputs of a present part (a bad
 ``[tolerances]`` entry, an unreadable recording) is not hidden: its error propagates with its
-message.
+message. Each section adds its requirements (limit, value, pass / fail) to the results summary.
 """
 
 from __future__ import annotations
@@ -16,10 +16,13 @@ import numpy as np
 
 from swingdrive.report import data as D
 from swingdrive.report import figures as F
+from swingdrive.report.names import GROUP_NAMES, num
+from swingdrive.resolution import index, index_note
 
 REPORT_SAMPLES = 20_000  # assemblies in the report's Monte Carlo: the library default (p99 within ~1 %), < 2 s
 SOBOL_BASE_SAMPLES = 1024  # Saltelli base sample of the report's Sobol study: indices settle to ~0.02
 ARCSEC_PER_RAD = 180.0 / math.pi * 3600.0
+PAPER_RIG_LIMIT_DEG = 0.02  # Wei 2020 sect. 6: theory and test differ by at most 0.02 deg
 
 
 def _b():  # late import: build imports this module
@@ -36,7 +39,7 @@ def _mc_combine(opts):
     return opts.combine if opts.combine in ("loaded", "rigid") else "loaded"
 
 
-def tolerance_sections(cfg, opts) -> list:
+def tolerance_sections(cfg, opts, req, meta) -> list:
     b = _b()
     out = []
     tol, missing = D.optional("swingdrive.analysis.tolerance", "monte_carlo", "tolerances_from_table")
@@ -48,13 +51,18 @@ def tolerance_sections(cfg, opts) -> list:
     samples = opts.samples or REPORT_SAMPLES
     seed = 0 if opts.seed is None else opts.seed
     model, combine = _mc_model(opts), _mc_combine(opts)
-    res = tol.monte_carlo(design, spec, samples=samples, seed=seed, model=model, combine=combine)
-    out.append(tolerance_section(res, spec, model, combine))
+    limit = meta.te_peak_to_peak_limit_arcsec
+    res = tol.monte_carlo(design, spec, samples=samples, seed=seed, model=model, combine=combine,
+                          spec_rad=None if limit is None else limit / ARCSEC_PER_RAD)
+    out.append(tolerance_section(res, spec, model, combine, req, meta))
     out.append(sensitivity_section(cfg, spec, opts))
     return out
 
 
-def tolerance_section(res, spec, model, combine):
+METRIC_NAMES = {"peak_to_peak": "peak-to-peak", "max_abs": "max |TE|", "rms": "RMS", "mean": "mean offset"}
+
+
+def tolerance_section(res, spec, model, combine, req, meta):
     """The Monte-Carlo section from a :class:`~swingdrive.analysis.tolerance.ToleranceResult`."""
     b = _b()
     sec = b.Section("tolerance", "Tolerance study (Monte Carlo)")
@@ -62,29 +70,36 @@ def tolerance_section(res, spec, model, combine):
     rows = []
     for name in ("peak_to_peak", "max_abs", "rms", "mean"):
         s = summ[f"{name}_deg"]
-        rows.append([name.replace("_", " "), s["mean"] * 3600, s["std"] * 3600, s["p50"] * 3600, s["p95"] * 3600, s["p99"] * 3600])
+        rows.append([METRIC_NAMES[name]] + [s[k] * 3600 for k in ("mean", "std", "p50", "p95", "p99")])
     for order, s in summ.get("orders_deg", {}).items():
-        rows.append([f"order {order} amplitude", s["mean"] * 3600, s["std"] * 3600, s["p50"] * 3600, s["p95"] * 3600, s["p99"] * 3600])
-    heads = ["metric [arcsec]", "mean", "std", "p50", "p95", "p99"]
-    p2p = np.asarray(res.peak_to_peak) * ARCSEC_PER_RAD
-    pp = summ["peak_to_peak_deg"]
+        rows.append([f"order {order} amplitude"] + [s[k] * 3600 for k in ("mean", "std", "p50", "p95", "p99")])
+    heads = ["TE metric [arcsec]", "mean", "std. dev.", "median", "95th pct.", "99th pct."]
     tplot, _ = D.optional("swingdrive.plot.tolerance_plots", "plot_tolerance_distribution")
+    limit = meta.te_peak_to_peak_limit_arcsec
     if tplot is not None:  # the analysis package's own figure (histogram and CDF)
-        fig = tplot.plot_tolerance_distribution(res)
+        fig = F.adopt(tplot.plot_tolerance_distribution(res, None if limit is None else limit / ARCSEC_PER_RAD), 2.9)
     else:
-        fig = F.histogram_figure(p2p, f"Peak-to-peak TE of {res.samples} simulated drives ({model}, {combine})",
-                                 "peak-to-peak TE [arcsec]", {"p95": pp["p95"] * 3600, "p99": pp["p99"] * 3600})
-    spec_rows = [[name, e.get("tolerance_mm"), e.get("distribution"), e.get("count")]
+        pp = summ["peak_to_peak_deg"]
+        fig = F.histogram_figure(np.asarray(res.peak_to_peak) * ARCSEC_PER_RAD, "peak-to-peak TE [arcsec]",
+                                 {"p95": pp["p95"] * 3600, "p99": pp["p99"] * 3600})
+    spec_rows = [[GROUP_NAMES.get(name, name.replace("_", " ")), e.get("tolerance_mm"), e.get("distribution"), e.get("count")]
                  for name, e in spec.to_dict().get("entries", {}).items()]
-    jam = f" {summ['jam_fraction'] * 100:.3g} % of the assemblies jam." if "jam_fraction" in summ else ""
-    sec.body = (
-        f"<p>{res.samples} assemblies, seed {res.seed}, model {b.esc(model)}, combine {b.esc(combine)}: every part made "
-        f"at random within its tolerance (see <code>swingdrive.analysis.tolerance</code> for the reading of a tolerance).{jam}</p>"
-        + (b.table(spec_rows, ["toleranced feature", "tolerance [mm]", "law", "features drawn"]) if spec_rows else "")
-        + b.table(rows, heads) + b.figure_html(fig, "Distribution of the peak-to-peak TE over the simulated drives.")
-    )
-    sec.figures.append(("peak-to-peak TE distribution", fig))
-    sec.lines = [f"{res.samples} assemblies, seed {res.seed}, {model}, {combine}"] + b._lines_of(rows, heads)
+    jam = f" {summ['jam_fraction'] * 100:.3g} % of the assemblies jam somewhere (rigid ring)." if "jam_fraction" in summ else ""
+    sec.blocks = [b.Para(f"{res.samples} assemblies, seed {res.seed}, model {model}, combine {combine}: every part made at "
+                         f"random within its tolerance (swingdrive.analysis.tolerance states how a tolerance is read).{jam}")]
+    if spec_rows:
+        sec.blocks.append(b.Table("Toleranced features", ["feature", "tolerance [mm]", "distribution", "features drawn"], spec_rows,
+                                  widths=[4, 2, 2, 2]))
+    sec.blocks += [b.Table("TE over the simulated drives", heads, rows, widths=[3.4, 1.6, 1.6, 1.6, 1.6, 1.6]),
+                   b.Figure(fig, "Distribution (left) and cumulative share (right) of the peak-to-peak TE over the simulated "
+                                 "drives" + ("; the red line is the required limit." if limit is not None else "."))]
+    if limit is not None and "yield" in summ:
+        y, ci = summ["yield"], summ["yield_ci"]
+        target = meta.yield_percent
+        status = "info" if target is None else ("pass" if ci[0] * 100 >= target else "warn" if y * 100 >= target else "fail")
+        req.append(b.Requirement(f"Share of toleranced drives with TE peak-to-peak ≤ {limit:g} arcsec",
+                                 f"≥ {target:g} %" if target is not None else "no target given ([report].yield_percent)",
+                                 f"{num(100 * y)} % (95 % interval {num(100 * ci[0])} - {num(100 * ci[1])} %)", status))
     return sec
 
 
@@ -102,22 +117,21 @@ def sensitivity_section(cfg, spec, opts):
                              model=_mc_model(opts), combine=_mc_combine(opts))
     sec = b.Section("sensitivity", title)
     splot, _ = D.optional("swingdrive.plot.tolerance_plots", "plot_sobol")
-    if splot is not None:
-        fig = splot.plot_sobol(res)
-    else:
-        fig = F.bar_figure(res.groups, res.S1, res.ST, f"Sobol indices of the {res.metric.replace('_', '-')} TE over the error groups")
-    rows = [[g, s1, c1, st, ct] for g, s1, c1, st, ct in zip(res.groups, res.S1, res.S1_conf, res.ST, res.ST_conf)]
-    heads = ["error group", "S1", f"S1 +- ({res.confidence:.0%})", "ST", f"ST +- ({res.confidence:.0%})"]
-    sec.body = (f"<p>Share of the variance of the {b.esc(res.metric.replace('_', '-'))} TE explained by each error group "
-                f"alone (S1) and with its interactions (ST); {res.samples} base samples, {res.evaluations} evaluations, "
-                f"model {b.esc(res.model)}, {b.esc(res.combine)}.</p>"
-                + b.table(rows, heads) + b.figure_html(fig, "Sobol indices per error group."))
-    sec.figures.append(("Sobol indices", fig))
-    sec.lines = b._lines_of(rows, heads)
+    fig = F.adopt(splot.plot_sobol(res), 2.9) if splot is not None else None
+    conf = f"{res.confidence:.0%}"
+    rows = [[GROUP_NAMES.get(g, g), f"{num(index(s1), 3)} ± {num(index(c1), 2)}", f"{num(index(st), 3)} ± {num(index(ct), 2)}"]
+            for g, s1, c1, st, ct in zip(res.groups, res.S1, res.S1_conf, res.ST, res.ST_conf)]
+    sec.blocks = [b.Para(f"Share of the variance of the {res.metric.replace('_', '-')} TE explained by each error group "
+                         f"alone (first order S1) and with its interactions (total order ST); {res.samples} base samples, "
+                         f"{res.evaluations} evaluations, model {res.model}, {res.combine}; ± is the {conf} interval. "
+                         f"{index_note().capitalize()}"),
+                  b.Table("Sobol indices", ["error group", "first order S1", "total order ST"], rows, widths=[4, 2.5, 2.5])]
+    if fig is not None:
+        sec.blocks.append(b.Figure(fig, "Sobol indices per error group with their confidence intervals."))
     return sec
 
 
-def rig_section(cfg, errors, recording, opts):
+def rig_section(cfg, errors, recording, opts, req):
     """Measured TE (synchronous average of the recording) against the model of the config.
 
     The analysis (:func:`swingdrive.rig.analysis.analyze_file`), the comparison
@@ -131,41 +145,61 @@ def rig_section(cfg, errors, recording, opts):
     sec = b.Section("rig", "Rig comparison")
     an = rig.analyze_file(recording, cfg.design)
     d = an.to_dict()
-    keys = ("samples", "duration_s", "input_speed_rpm", "output_speed_rpm", "measured_ratio", "revolutions",
-            "te_peak_to_peak_arcsec", "te_rms_arcsec", "nonsync_rms_deg", "noise_floor_deg")
-    rows = [[k, d[k]] for k in keys if k in d]
+    names = {"samples": ("samples", ""), "duration_s": ("duration", "s"), "input_speed_rpm": ("input speed", "r/min"),
+             "output_speed_rpm": ("output speed", "r/min"), "measured_ratio": ("measured ratio", ""),
+             "revolutions": ("output revolutions", ""), "te_peak_to_peak_arcsec": ("TE peak-to-peak (average)", "arcsec"),
+             "te_rms_arcsec": ("TE RMS (average)", "arcsec"), "nonsync_rms_deg": ("non-synchronous RMS", "deg"),
+             "noise_floor_deg": ("noise floor", "deg")}
+    rows = [[n, f"{num(d[k])} {u}".strip()] for k, (n, u) in names.items() if k in d]
     orders = [[o.get("order"), o.get("label", ""), (o.get("amplitude_deg") or float("nan")) * 3600.0]
               for o in d.get("orders", [])][:12]
     repairs = d.get("data", {}).get("repairs", [])
-    parts = ["<p>Synchronous average of the measured TE over whole output revolutions "
-             f"(<code>swingdrive.rig.analysis</code>), recording <code>{b.esc(Path(an.source).name)}</code>.</p>",
-             b.table(rows, ["quantity", "value"])]
+    sec.blocks = [b.Para(f"Synchronous average of the measured TE over whole output revolutions (swingdrive.rig.analysis), "
+                         f"recording {Path(an.source).name}."),
+                  b.Table("Recording", ["quantity", "value"], rows, widths=[4, 3])]
     if orders:
-        parts.append(b.table(orders, ["order / ring rev", "label", "amplitude [arcsec]"]))
-    parts += [b.note_html("data: " + r) for r in repairs]
+        sec.blocks.append(b.Table("Orders of the measured TE", ["order per ring revolution", "label", "amplitude [arcsec]"],
+                                  orders, widths=[2, 4, 2]))
+    sec.blocks += [b.Para("data: " + r, "note") for r in repairs]
     rplot, _ = D.optional("swingdrive.rig.plot", "plot_analysis", "plot_comparison")
     if rplot is not None:
-        fig = rplot.plot_analysis(an)
-        parts.append(b.figure_html(fig, "Measured TE: time trace, synchronous average, order spectrum."))
-        sec.figures.append(("rig analysis", fig))
+        sec.blocks.append(b.Figure(F.adopt(rplot.plot_analysis(an)), "Measured TE: time trace, synchronous average, order spectrum."))
     cmp, cmp_missing = D.optional("swingdrive.rig.compare", "compare_with_model")
-    lines = b._lines_of(rows, ["quantity", "value"]) + [f"data: {r}" for r in repairs]
     if cmp is None:
-        parts.append(b.note_html(cmp_missing.note()))
-    else:
-        model = opts.model
-        combine = "loaded" if opts.combine == "single" else opts.combine
-        c = cmp.compare_with_model(an, cfg.design, errors, model=model, combine=combine)
-        cd = c.to_dict()
-        crow = [[k, cd[k]] for k in ("model", "combine", "shift_deg", "max_diff_arcsec", "rms_diff_arcsec", "correlation",
-                                      "measured_peak_to_peak_deg", "model_peak_to_peak_deg", "paper_max_diff_deg",
-                                      "paper_criterion_met") if k in cd]
-        parts += ["<h3>Measured against the model</h3>", b.table(crow, ["quantity", "value"])]
-        if rplot is not None:
-            fig = rplot.plot_comparison(c)
-            parts.append(b.figure_html(fig, "Measured and model TE (zero mean, model shifted to the best phase), and their difference."))
-            sec.figures.append(("rig vs model", fig))
-        lines += [""] + b._lines_of(crow, ["quantity", "value"])
-    sec.body = "".join(parts)
-    sec.lines = lines
+        sec.blocks.append(b.Para(cmp_missing.note(), "note"))
+        return sec
+    model = opts.model
+    combine = "loaded" if opts.combine == "single" else opts.combine
+    c = cmp.compare_with_model(an, cfg.design, errors, model=model, combine=combine)
+    cd = c.to_dict()
+    cnames = {"model": ("model", ""), "combine": ("combination of teeth", ""), "shift_deg": ("phase shift applied", "deg"),
+              "max_diff_arcsec": ("largest difference", "arcsec"), "rms_diff_arcsec": ("RMS difference", "arcsec"),
+              "correlation": ("correlation", ""), "measured_peak_to_peak_deg": ("measured peak-to-peak", "deg"),
+              "model_peak_to_peak_deg": ("model peak-to-peak", "deg")}
+    crow = [[n, f"{num(cd[k]) if not isinstance(cd[k], str) else cd[k]} {u}".strip()] for k, (n, u) in cnames.items() if k in cd]
+    sec.blocks.append(b.Table("Measured against the model", ["quantity", "value"], crow, widths=[4, 3]))
+    if rplot is not None:
+        sec.blocks.append(b.Figure(F.adopt(rplot.plot_comparison(c)),
+                                   "Measured and model TE (zero mean, model shifted to the best phase), and their difference."))
+    if "max_diff_arcsec" in cd:
+        diff_deg = cd["max_diff_arcsec"] / 3600.0
+        lim = cd.get("paper_max_diff_deg", PAPER_RIG_LIMIT_DEG)
+        req.append(b.Requirement("Rig: largest difference between measured and model TE (Wei 2020 sect. 6 criterion)",
+                                 f"≤ {lim:g} deg", f"{num(diff_deg)} deg", "pass" if diff_deg <= lim else "fail"))
     return sec
+
+
+# --- the loaded drive (swingdrive.load, issue 9) -----------------------------------------------------
+
+def loaded_section(cfg, errors, opts, req):
+    """The loaded drive: torque-angle curve, load sharing, contact pressure, datasheet (swingdrive.load).
+
+    Returns ``None`` (no section) when :mod:`swingdrive.load` is not installed, so that a report
+    never fails for it; the section itself is :func:`swingdrive.report.sections_load.loaded_section`.
+    """
+    load, missing = D.optional("swingdrive.load", "datasheet")
+    if missing:
+        return _b()._omitted("loaded", "Loaded drive", f"Loaded drive omitted: {missing.reason}.")
+    from swingdrive.report.sections_load import loaded_section as build
+
+    return build(load, cfg, errors, opts, req)
