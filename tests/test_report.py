@@ -92,7 +92,8 @@ def test_summary_rows_are_the_design_checks(paper_report):
     rows = {r["requirement"]: r for r in result["summary"]}
     for c in design_checks(Design()):
         assert rows[f"Design: {c.name}"]["status"] == c.status.upper()
-    assert "Overall: PASS" in _section(html, "summary")
+    failed = [r for r in result["summary"] if r["status"] == "FAIL"]
+    assert ("Overall: FAIL" in _section(html, "summary")) == bool(failed)
 
 
 def test_report_numbers_come_from_the_library(paper_report):
@@ -153,6 +154,7 @@ def test_paper_figure_draws_the_stated_maximum():
     st = paper_study(PAPER_DESIGN, models=("linear",), step_deg=4.0)
     fig = F.paper_figure(st.curves, "rod_length", ("linear",), {"max_arcsec": 0.037 * 3600}, PAPER_DESIGN.ratio)
     ys = sorted(float(line.get_ydata()[0]) for line in fig.axes[0].get_lines() if len(set(line.get_ydata())) == 1)
+    F.plt.close(fig)
     assert ys[0] == pytest.approx(-133.2) and ys[-1] == pytest.approx(133.2)
 
 
@@ -176,6 +178,7 @@ def test_legends_sit_outside_the_curves_and_axes_do_not_force_zero():
     # the rod-length error shifts the output by about -22 arcsec with a small ripple: the axis spans
     # the curves, it is not stretched to 0
     lo, hi = ax.get_ylim()
+    F.plt.close(fig)
     assert hi < 0.0
 
 
@@ -369,3 +372,25 @@ def test_cli_te_table_shows_round_off_as_zero(tmp_path, capsys):
     assert main(["te", str(cfg), "--step-deg", "2"]) == 0
     out = capsys.readouterr().out
     assert re.search(r"peak-to-peak\s+0\.000\s", out) and "model's resolution" in out
+
+
+def test_loaded_drive_section(paper_report):
+    """The loaded drive's datasheet (swingdrive.load) in the report: figures, table and the pressure requirement."""
+    import dataclasses
+
+    from swingdrive.design import Design
+    from swingdrive.load import LoadSpec, datasheet
+    from swingdrive.te import paper_errors
+
+    result, html = paper_report
+    sec = _section(html, "loaded")
+    assert sec.count("<figure>") == 3  # torque-angle curve, load sharing, contact pressure
+    d = Design()
+    # the paper's errors interfere: no capacity, so the report takes the working torque as rated (stated)
+    ds = datasheet(d, dataclasses.replace(LoadSpec(), rated_torque=LoadSpec().torque), paper_errors(d), model="linear")
+    assert f"{num(ds.lost_motion_arcmin)} arcmin" in sec and f"{num(ds.rigidity_Nm_per_arcmin)} N·m/arcmin" in sec
+    assert "no torque capacity" in sec
+    rows = {r["requirement"]: r for r in result["summary"]}
+    p = rows["Loaded: max. Hertz pressure at the working torque 20.00 N·m"]
+    p_max = max(ds.max_pressure_ring_MPa, ds.max_pressure_wg_MPa)
+    assert p["value"] == f"{num(p_max)} MPa" and p["status"] == ("PASS" if p_max <= ds.allowable_pressure_MPa else "FAIL")

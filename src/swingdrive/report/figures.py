@@ -64,12 +64,27 @@ def finish(fig, legend: str = "above"):
         else:
             ax.set_title("")  # the legend takes the place above the axes; the caption carries the title
             ax.legend(handles, labels, loc="lower left", bbox_to_anchor=(0.0, 1.01), borderaxespad=0.0,
-                      ncol=min(len(labels), 3), fontsize=7.5, frameon=False, columnspacing=1.2, handlelength=2.2)
+                      ncol=_columns(labels, ax), fontsize=7.5, frameon=False, columnspacing=1.2, handlelength=2.2)
     sup = getattr(fig, "_suptitle", None)  # a suptitle is said again by the caption, which does not overprint
     if sup is not None:
         sup.set_visible(False)
     fig.tight_layout()
     return fig
+
+
+CHAR_IN = 0.058  # [in] mean width of a 7.5 pt DejaVu Sans character
+HANDLE_IN = 0.55  # [in] legend handle, its padding and the column spacing
+
+
+def _columns(labels, ax) -> int:
+    """Most legend columns (up to 3) whose rows fit the axes' width, so the legend never widens the figure."""
+    width = ax.get_position().width * ax.figure.get_size_inches()[0]
+    for ncol in (3, 2):
+        cols = [labels[k::ncol] for k in range(ncol)]
+        need = sum(max(len(t) for t in col) * CHAR_IN + HANDLE_IN for col in cols if col)
+        if need <= width:
+            return min(ncol, len(labels))
+    return 1
 
 
 def _curve(res):
@@ -207,4 +222,51 @@ def adopt(fig, height_in: float | None = None):
     """A figure drawn elsewhere in the library, sized to the report's width, legends moved outside."""
     w, h = fig.get_size_inches()
     fig.set_size_inches(WIDTH_IN, height_in or h * WIDTH_IN / w)
+    return finish(fig)
+
+
+# --- the loaded drive (swingdrive.load) ------------------------------------------------------------
+
+def torque_angle_figure(ds):
+    """Torque against wind-up from -T_R to +T_R (Datasheet.curve), with the lost-motion band of +-3 % T_R."""
+    fig, ax = plt.subplots(figsize=(WIDTH_IN, 2.9))
+    ax.plot(ds.curve_angle_arcmin, ds.curve_torque_Nm, color="k", lw=1.2, marker=".", ms=2.5, label="torque-angle curve")
+    band = 0.03 * ds.rated_torque_Nm
+    ax.axhspan(-band, band, color="tab:orange", alpha=0.25, lw=0, label=f"±3 % of T_R (lost motion {ds.lost_motion_arcmin:.4g} arcmin)")
+    ax.set_xlabel("wind-up of the output [arcmin]")
+    ax.set_ylabel("transmitted torque T [N·m]")
+    ax.grid(True, lw=0.3)
+    ax.legend()
+    return finish(fig)
+
+
+def load_sharing_figure(ds, design):
+    """Ring contact force of each tooth over a ring revolution at the working torque."""
+    fig, ax = plt.subplots(figsize=(WIDTH_IN, 2.9))
+    eta = np.degrees(ds.te_wg_angle) / design.ratio
+    f = np.where(ds.force_ring_N > 0, ds.force_ring_N, np.nan)
+    cmap = plt.get_cmap("tab10" if f.shape[1] <= 10 else "tab20")
+    for j in range(f.shape[1]):
+        ax.plot(eta, f[:, j], lw=0.9, color=cmap(j % cmap.N), label=f"tooth {j}")
+    ax.set_xlim(0, 360)
+    ax.set_xlabel("ring angle η [deg]")
+    ax.set_ylabel("ring contact force P_K [N]")
+    ax.grid(True, lw=0.3)
+    ax.legend()
+    return finish(fig)
+
+
+def pressure_figure(ds, design):
+    """Largest Hertz pressure over the teeth, at the ring and at the WG, over a ring revolution, against the allowable."""
+    fig, ax = plt.subplots(figsize=(WIDTH_IN, 2.7))
+    eta = np.degrees(ds.te_wg_angle) / design.ratio
+    ax.plot(eta, ds.pressure_ring_MPa.max(axis=1), color="tab:red", lw=1.0, label="ring contact, largest over the teeth")
+    ax.plot(eta, ds.pressure_wg_MPa.max(axis=1), color="tab:blue", lw=1.0, label="wave-generator contact")
+    ax.axhline(ds.allowable_pressure_MPa, color="k", ls="--", lw=1.0, label=f"allowable {ds.allowable_pressure_MPa:g} MPa")
+    ax.set_xlim(0, 360)
+    ax.set_ylim(bottom=0)
+    ax.set_xlabel("ring angle η [deg]")
+    ax.set_ylabel("max. Hertz pressure p0 [MPa]")
+    ax.grid(True, lw=0.3)
+    ax.legend()
     return finish(fig)

@@ -197,7 +197,7 @@ def loaded_section(cfg, errors, opts, req):
     Returns ``None`` (no section) when :mod:`swingdrive.load` is not installed, so that a report
     never fails for it; the section itself is :func:`swingdrive.report.sections_load.loaded_section`.
     """
-    load, missing = D.optional("swingdrive.load", "datasheet")
+    load, missing = D.optional("swingdrive.load", "datasheet", "LoadSpec")
     if missing:
         return _b()._omitted("loaded", "Loaded drive", f"Loaded drive omitted: {missing.reason}.")
     from swingdrive.report.sections_load import loaded_section as build

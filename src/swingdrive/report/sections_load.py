@@ -1,0 +1,104 @@
+"""Report section of the loaded drive (:mod:`swingdrive.load`, MODEL.md sect. 9).
+
+Shows the datasheet of :func:`swingdrive.load.datasheet` at the config's ``[load]`` table: the
+torque-angle curve, the load sharing (ring contact force of every tooth over a revolution), the
+contact pressure over the cycle against the allowable, and the datasheet figures; adds to the
+results summary the contact pressure at the working torque against the allowable and the torque
+capacity against the rated torque.
+
+Datasheet table: if the library offers its own table of the datasheet
+(``swingdrive.load.datasheet_table(ds) -> list of (quantity, value, unit)``, issue 10), that is used;
+otherwise :func:`datasheet_rows` below. This is the one hook to switch over.
+"""
+
+from __future__ import annotations
+
+from swingdrive.exceptions import ConfigError
+from swingdrive.report import data as D
+from swingdrive.report import figures as F
+from swingdrive.report.names import num
+
+
+def datasheet_rows(ds) -> list:
+    """``[quantity, value]`` rows of a :class:`~swingdrive.load.Datasheet` (plain names, units)."""
+    src = "given ([load].rated_torque)" if ds.rated_torque_source == "rated_torque" else "the torque capacity"
+    return [
+        ["Working torque T", f"{num(ds.load_torque_Nm)} N·m"],
+        [f"Rated torque T_R ({src})", f"{num(ds.rated_torque_Nm)} N·m"],
+        ["Torque capacity (max. Hertz pressure = allowable)", f"{num(ds.torque_capacity_Nm)} N·m"],
+        ["Lost motion at ±3 % T_R, worst WG position", f"{num(ds.lost_motion_arcmin)} arcmin"],
+        ["Lost motion at ±3 % T_R, mean over positions", f"{num(ds.lost_motion_mean_arcmin)} arcmin"],
+        ["Torsional rigidity, 50-100 % T_R (mean)", f"{num(ds.rigidity_Nm_per_arcmin)} N·m/arcmin"],
+        ["Torsional rigidity, lowest WG position", f"{num(ds.rigidity_min_Nm_per_arcmin)} N·m/arcmin"],
+        ["Backlash (zero-torque free play)", f"{num(ds.backlash_arcmin)} arcmin"],
+        ["Preload: largest contact force at zero torque", f"{num(ds.preload_N)} N"],
+        ["Loaded TE at T: mean wind-up", f"{num(ds.loaded_te_windup_arcsec)} arcsec"],
+        ["Loaded TE at T: ripple (peak-to-peak)", f"{num(ds.loaded_te_ripple_arcsec)} arcsec"],
+        ["Max. Hertz pressure at T, ring / WG", f"{num(ds.max_pressure_ring_MPa)} / {num(ds.max_pressure_wg_MPa)} MPa"],
+        ["Max. Hertz pressure at T_R, ring / WG", f"{num(ds.max_pressure_ring_rated_MPa)} / {num(ds.max_pressure_wg_rated_MPa)} MPa"],
+        ["Allowable Hertz pressure", f"{num(ds.allowable_pressure_MPa)} MPa"],
+        ["Teeth carrying at T (fewest - most)", f"{int(ds.teeth_loaded.min())} - {int(ds.teeth_loaded.max())}"],
+        # with preload the teeth push against each other, so one tooth's torque can exceed the transmitted torque
+        ["Largest torque on one tooth / transmitted torque", num(float(ds.torque_share.max()))],
+    ]
+
+
+def _table_rows(ds) -> list:
+    lib, _ = D.optional("swingdrive.load", "datasheet_table")
+    if lib is not None:
+        try:
+            rows = [[str(q), f"{v} {u}".strip()] for q, v, u in lib.datasheet_table(ds)]
+            if rows:
+                return rows
+        except (TypeError, ValueError):  # another shape than the hook expects: keep the report's own table
+            pass
+    return datasheet_rows(ds)
+
+
+def loaded_section(load, cfg, errors, opts, req):
+    from swingdrive.report.build import Figure, Para, Requirement, Section, Table
+
+    spec = cfg.load if cfg.load is not None else load.LoadSpec()
+    model = opts.model
+    sec = Section("loaded", "Loaded drive")
+    note = ""
+    try:
+        ds = load.datasheet(cfg.design, spec, errors, model=model)
+    except ConfigError as exc:
+        if spec.rated_torque is not None or "no torque capacity" not in str(exc):
+            raise
+        # no capacity (the errors' preload alone exceeds the allowable pressure): the datasheet at the working torque
+        import dataclasses
+
+        ds = load.datasheet(cfg.design, dataclasses.replace(spec, rated_torque=spec.torque), errors, model=model)
+        note = (f"The drive has no torque capacity: the preload of its errors alone exceeds the allowable pressure. "
+                f"The datasheet below takes the working torque {num(spec.torque)} N·m as the rated torque.")
+    sec.blocks.append(Para(
+        f"Elastic quasi-static equilibrium of all teeth (MODEL.md sect. 9, docs/load.md): {ds.contact_law} contact law, "
+        f"per-tooth kinematic TE from the {model} model with the errors of the TE section, working torque "
+        f"{num(ds.load_torque_Nm)} N·m, rated torque {num(ds.rated_torque_Nm)} N·m. Without friction the curve has no "
+        f"hysteresis beyond the backlash."))
+    if note:
+        sec.blocks.append(Para(note, "warning"))
+    for w in ds.warnings:
+        sec.blocks.append(Para(f"Warning: {w}", "warning"))
+    sec.blocks.append(Table("Datasheet of the loaded drive", ["quantity", "value"], _table_rows(ds), widths=[5, 3]))
+    sec.blocks.append(Figure(F.torque_angle_figure(ds), "Torque-angle curve from -T_R to +T_R (wind-up averaged over the "
+                                                        "WG positions); the band is ±3 % of T_R, where lost motion is read."))
+    sec.blocks.append(Figure(F.load_sharing_figure(ds, cfg.design),
+                             f"Load sharing at the working torque {num(ds.load_torque_Nm)} N·m: ring contact force of each "
+                             f"tooth over a ring revolution (gaps: the tooth carries nothing)."))
+    sec.blocks.append(Figure(F.pressure_figure(ds, cfg.design),
+                             "Largest Hertz contact pressure over the teeth at the ring and at the wave generator over a ring "
+                             "revolution, at the working torque, against the allowable pressure."))
+    p_max = max(ds.max_pressure_ring_MPa, ds.max_pressure_wg_MPa)
+    req.append(Requirement(f"Loaded: max. Hertz pressure at the working torque {num(ds.load_torque_Nm)} N·m",
+                           f"≤ {ds.allowable_pressure_MPa:g} MPa (allowable)", f"{num(p_max)} MPa",
+                           "pass" if p_max <= ds.allowable_pressure_MPa else "fail"))
+    if spec.rated_torque is not None:
+        req.append(Requirement("Loaded: torque capacity", f"≥ {spec.rated_torque:g} N·m (rated torque)",
+                               f"{num(ds.torque_capacity_Nm)} N·m",
+                               "pass" if ds.torque_capacity_Nm >= spec.rated_torque else "fail"))
+    req.append(Requirement("Loaded: lost motion (±3 % T_R)", "no limit given", f"{num(ds.lost_motion_arcmin)} arcmin", "info"))
+    req.append(Requirement("Loaded: torsional rigidity", "no limit given", f"{num(ds.rigidity_Nm_per_arcmin)} N·m/arcmin", "info"))
+    return sec
