@@ -31,6 +31,8 @@ ARCSEC_PER_DEG = 3600.0
 MODEL_STYLE = {"paper": dict(color="tab:orange", ls="--"), "linear": dict(color="tab:blue", ls="-"),
                "exact": dict(color="k", ls=":")}
 
+SHORT_MODEL_NAMES = {"paper": "paper model (eqs 25-27)", "linear": "linear model", "exact": "exact model"}
+
 plt.rcParams.update({"font.size": 8, "axes.titlesize": 9, "axes.labelsize": 8, "legend.fontsize": 7.5,
                      "xtick.labelsize": 7.5, "ytick.labelsize": 7.5})
 
@@ -171,12 +173,12 @@ def paper_figure(curves: dict, group: str, models, stated: dict, ratio: float):
     ratio : float
         ``i``: a WG revolution is ``360 / i`` deg of ring angle.
     """
-    fig, ax = plt.subplots(figsize=(WIDTH_IN, 2.3))
+    fig, ax = plt.subplots(figsize=(WIDTH_IN, 2.6))
     ys = []
     for m in models:
         x, y = _curve(curves[(group, m)])
         ys.append(y)
-        ax.plot(x, y, lw=0.9, label=MODEL_NAMES.get(m, m), **MODEL_STYLE.get(m, {}))
+        ax.plot(x, y, lw=0.9, label=SHORT_MODEL_NAMES.get(m, m), **MODEL_STYLE.get(m, {}))
     if "max_arcsec" in stated:
         v = stated["max_arcsec"]
         ax.axhline(v, color="tab:red", lw=1.0, ls="-.", label=f"Wei 2020: max |TE| = {v / 3600:g}° = {v:.1f}″")
@@ -188,11 +190,11 @@ def paper_figure(curves: dict, group: str, models, stated: dict, ratio: float):
         left, right = np.roll(yv, 1), np.roll(yv, -1)
         peaks = np.isfinite(y) & (yv > left) & (yv >= right) & np.isfinite(np.roll(y, 1)) & np.isfinite(np.roll(y, -1))
         ax.plot(x[peaks], y[peaks], "v", color="tab:red", ms=4,
-                label=f"local maxima: {int(peaks.sum())} (Wei 2020: {stated['peaks']} per ring rev.)")
+                label=f"{int(peaks.sum())} local maxima (Wei 2020: {stated['peaks']})")
     if stated.get("half_wg_rev"):
         step = 180.0 / ratio
         for k, xv in enumerate(np.arange(step, 360.0, step)):
-            ax.axvline(xv, color="0.5", lw=0.6, ls=":", label="half WG revolutions (Wei 2020: two identical changes per WG rev.)" if k == 0 else None)
+            ax.axvline(xv, color="0.5", lw=0.6, ls=":", label="half WG revolutions (Wei 2020: 2 equal changes per WG rev.)" if k == 0 else None)
     _scale_to(ax, ys)
     ax.set_xlim(0, 360)
     ax.set_xlabel("ring angle η [deg]")

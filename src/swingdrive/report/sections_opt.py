@@ -17,7 +17,7 @@ import numpy as np
 from swingdrive.report import data as D
 from swingdrive.report import figures as F
 from swingdrive.report.names import GROUP_NAMES, num
-from swingdrive.resolution import index, index_note
+from swingdrive.resolution import index, index_note, te_arcsec, te_note
 
 REPORT_SAMPLES = 20_000  # assemblies in the report's Monte Carlo: the library default (p99 within ~1 %), < 2 s
 SOBOL_BASE_SAMPLES = 1024  # Saltelli base sample of the report's Sobol study: indices settle to ~0.02
@@ -70,9 +70,9 @@ def tolerance_section(res, spec, model, combine, req, meta):
     rows = []
     for name in ("peak_to_peak", "max_abs", "rms", "mean"):
         s = summ[f"{name}_deg"]
-        rows.append([METRIC_NAMES[name]] + [s[k] * 3600 for k in ("mean", "std", "p50", "p95", "p99")])
+        rows.append([METRIC_NAMES[name]] + [te_arcsec(s[k] * 3600) for k in ("mean", "std", "p50", "p95", "p99")])
     for order, s in summ.get("orders_deg", {}).items():
-        rows.append([f"order {order} amplitude"] + [s[k] * 3600 for k in ("mean", "std", "p50", "p95", "p99")])
+        rows.append([f"order {order} amplitude"] + [te_arcsec(s[k] * 3600) for k in ("mean", "std", "p50", "p95", "p99")])
     heads = ["TE metric [arcsec]", "mean", "std. dev.", "median", "95th pct.", "99th pct."]
     tplot, _ = D.optional("swingdrive.plot.tolerance_plots", "plot_tolerance_distribution")
     limit = meta.te_peak_to_peak_limit_arcsec
@@ -86,7 +86,8 @@ def tolerance_section(res, spec, model, combine, req, meta):
                  for name, e in spec.to_dict().get("entries", {}).items()]
     jam = f" {summ['jam_fraction'] * 100:.3g} % of the assemblies jam somewhere (rigid ring)." if "jam_fraction" in summ else ""
     sec.blocks = [b.Para(f"{res.samples} assemblies, seed {res.seed}, model {model}, combine {combine}: every part made at "
-                         f"random within its tolerance (swingdrive.analysis.tolerance states how a tolerance is read).{jam}")]
+                         f"random within its tolerance (swingdrive.analysis.tolerance states how a tolerance is read).{jam} "
+                         f"{te_note()}")]
     if spec_rows:
         sec.blocks.append(b.Table("Toleranced features", ["feature", "tolerance [mm]", "distribution", "features drawn"], spec_rows,
                                   widths=[4, 2, 2, 2]))
