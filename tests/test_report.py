@@ -254,6 +254,8 @@ def test_one_tooth_drive_fails_coverage_in_the_report(tmp_path):
     result = build_report(loads_config("[design]\nring_teeth = 3\n"), tmp_path / "r.html", options=NO_PAPER)
     rows = {r["requirement"]: r for r in result["summary"]}
     assert rows["Design: contact coverage (forward torque)"]["status"] == "FAIL"
+    # no loaded equilibrium exists where no tooth carries: the section says so instead of showing NaN
+    assert any("Loaded drive omitted: the design fails contact coverage" in n for n in result["omitted"])
 
 
 def test_tolerance_and_sensitivity_sections(tol_report):

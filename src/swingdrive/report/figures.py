@@ -55,6 +55,11 @@ def finish(fig, legend: str = "above"):
     ``"right"``: to the right, top aligned (drawings with an equal aspect ratio).
     """
     for ax in fig.axes:
+        for text in ax.texts:  # a boxed key placed inside the axes (e.g. the rig's "expected orders") moves beside them
+            if text.get_transform() == ax.transAxes and text.get_bbox_patch() is not None:
+                text.set_position((1.01, 0.0 if legend == "right" else 1.0))
+                text.set_ha("left")
+                text.set_va("bottom" if legend == "right" else "top")
         leg = ax.get_legend()
         if leg is None:
             continue

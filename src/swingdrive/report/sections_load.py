@@ -58,6 +58,13 @@ def _table_rows(ds) -> list:
 def loaded_section(load, cfg, errors, opts, req):
     from swingdrive.report.build import Figure, Para, Requirement, Section, Table
 
+    from swingdrive.checks import design_checks
+
+    uncovered = [c.name for c in design_checks(cfg.design) if c.name.startswith("contact coverage") and c.status == "fail"]
+    if uncovered:  # no tooth carries at some angle: the equilibrium does not exist there
+        note = (f"Loaded drive omitted: the design fails {' and '.join(uncovered)} (see the design checks), so at some "
+                f"WG angle no tooth can carry the torque and the loaded equilibrium does not exist.")
+        return Section("loaded", "Loaded drive", [Para(note, "note")], note=note)
     spec = cfg.load if cfg.load is not None else load.LoadSpec()
     model = opts.model
     sec = Section("loaded", "Loaded drive")

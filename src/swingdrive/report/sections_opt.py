@@ -164,7 +164,7 @@ def rig_section(cfg, errors, recording, opts, req):
     sec.blocks += [b.Para("data: " + r, "note") for r in repairs]
     rplot, _ = D.optional("swingdrive.rig.plot", "plot_analysis", "plot_comparison")
     if rplot is not None:
-        sec.blocks.append(b.Figure(F.adopt(rplot.plot_analysis(an)), "Measured TE: time trace, synchronous average, order spectrum."))
+        sec.blocks.append(b.Figure(F.adopt(rplot.plot_analysis(an), 6.0), "Measured TE: time trace, synchronous average, order spectrum."))
     cmp, cmp_missing = D.optional("swingdrive.rig.compare", "compare_with_model")
     if cmp is None:
         sec.blocks.append(b.Para(cmp_missing.note(), "note"))
