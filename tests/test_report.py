@@ -76,7 +76,7 @@ def test_report_is_self_contained(paper_report):
 def test_report_has_the_sections_summary_first(paper_report):
     result, html = paper_report
     assert result["sections"][0] == "summary" and result["sections"][-1] == "appendix"
-    for sid in ("summary", "design", "geometry", "te", "paper", "appendix"):
+    for sid in ("summary", "design", "drawing", "te", "paper", "appendix"):
         assert f'<section id="{sid}">' in html
     assert html.index('<section id="summary">') < html.index('<section id="design">')
     # no [tolerances]: the study is omitted with a note, not silently

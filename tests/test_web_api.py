@@ -291,7 +291,7 @@ def test_rig_upload_and_report(client, defaults, recording):
     assert j["comparison"]["correlation"] == pytest.approx(cmp.correlation, rel=1e-9)
     rep = client.post("/api/report", json={**form_body(defaults), "rig_id": j["id"]})
     assert rep.status_code == 200 and '<section id="rig">' in rep.text and '<section id="te">' in rep.text
-    assert "<code>run1.csv</code>" in rep.text  # the user's file name, not the server's temporary path
+    assert "recording run1.csv." in rep.text  # the user's file name, not the server's temporary path
 
 
 @pytest.mark.parametrize("name, content, message", [

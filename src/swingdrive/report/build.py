@@ -166,6 +166,7 @@ class ReportOptions:
     paper_errors_if_empty: bool = True  # no [errors] -> the paper's study conditions (False: an ideal drive)
     paper_section: bool = True  # the paper's figures recomputed with its stated values
     meta: ReportMeta | None = None
+    study: object | None = None  # a ToleranceResult already computed (the web page's study): reported as it is, no rerun
 
 
 # --- sections -------------------------------------------------------------------------------------
@@ -205,7 +206,7 @@ def section_geometry(cfg, opts: ReportOptions) -> Section:
             f"Rollers in lift drive the ring.")
     fig2 = F.profiles_figure(d)
     cap2 = "Pitch curves (roller centre, dashed) and actual profiles (solid) of the wave generator and the ring, in their body frames."
-    return Section("geometry", "Drawings of the drive and its profiles", [_figure(fig1, cap1), _figure(fig2, cap2)])
+    return Section("drawing", "Drawings of the drive and its profiles", [_figure(fig1, cap1), _figure(fig2, cap2)])
 
 
 def _te_rows(results: dict, names: dict) -> list:

@@ -52,8 +52,12 @@ def tolerance_sections(cfg, opts, req, meta) -> list:
     seed = 0 if opts.seed is None else opts.seed
     model, combine = _mc_model(opts), _mc_combine(opts)
     limit = meta.te_peak_to_peak_limit_arcsec
-    res = tol.monte_carlo(design, spec, samples=samples, seed=seed, model=model, combine=combine,
-                          spec_rad=None if limit is None else limit / ARCSEC_PER_RAD)
+    if getattr(opts, "study", None) is not None:  # the study already run (the web page's): no rerun
+        res = opts.study
+        spec, model, combine = res.spec, res.model, res.combine
+    else:
+        res = tol.monte_carlo(design, spec, samples=samples, seed=seed, model=model, combine=combine,
+                              spec_rad=None if limit is None else limit / ARCSEC_PER_RAD)
     out.append(tolerance_section(res, spec, model, combine, req, meta))
     out.append(sensitivity_section(cfg, spec, opts))
     return out
@@ -94,6 +98,9 @@ def tolerance_section(res, spec, model, combine, req, meta):
     sec.blocks += [b.Table("TE over the simulated drives", heads, rows, widths=[3.4, 1.6, 1.6, 1.6, 1.6, 1.6]),
                    b.Figure(fig, "Distribution (left) and cumulative share (right) of the peak-to-peak TE over the simulated "
                                  "drives" + ("; the red line is the required limit." if limit is not None else "."))]
+    if limit is not None and not res.streamed:  # the yield at the report's limit (a given study may have used another)
+        est = res.yield_at(limit / ARCSEC_PER_RAD)
+        summ = {**summ, "yield": est["yield"], "yield_ci": est["ci"]}
     if limit is not None and "yield" in summ:
         y, ci = summ["yield"], summ["yield_ci"]
         target = meta.yield_percent
