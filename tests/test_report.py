@@ -177,7 +177,7 @@ def test_legends_sit_outside_the_curves_and_axes_do_not_force_zero():
     assert not _overlap(ax.get_legend().get_window_extent(renderer), ax.get_window_extent(renderer))
     # the rod-length error shifts the output by about -22 arcsec with a small ripple: the axis spans
     # the curves, it is not stretched to 0
-    lo, hi = ax.get_ylim()
+    _, hi = ax.get_ylim()
     F.plt.close(fig)
     assert hi < 0.0
 
@@ -225,7 +225,7 @@ def test_requirements_limits_and_yield(tol_report):
     from swingdrive.analysis.tolerance import monte_carlo, tolerances_from_table
     from swingdrive.te import errors_from_table, transmission_error
 
-    result, html = tol_report
+    result, _ = tol_report
     cfg = loads_config(TOL_CONFIG)
     rows = {r["requirement"]: r for r in result["summary"]}
     te = rows["TE peak-to-peak, all errors (linear, loaded)"]
@@ -275,7 +275,7 @@ def test_tolerance_and_sensitivity_sections(tol_report):
 
 def test_sensitivity_needs_two_groups(tmp_path):
     cfg = loads_config("[tolerances]\nrod_length = {tolerance = 0.006}\n")
-    result = build_report(cfg, tmp_path / "r.html", options=NO_PAPER)
+    result = build_report(cfg, tmp_path / "r.html", options=ReportOptions(step_deg=4.0, samples=200, paper_section=False))
     assert any("at least two toleranced error groups" in n for n in result["omitted"])
 
 
