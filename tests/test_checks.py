@@ -214,3 +214,11 @@ def test_cli_strict_exits_2_on_a_failed_check(tmp_path, capsys):
     assert len(err.strip().splitlines()) == 1 and "contact coverage (forward torque)" in err and "--strict" in err
     code, _, _ = _run(capsys, "design", "--strict")
     assert code == 0
+
+
+def test_to_dict_is_json_ready_for_a_single_tooth():
+    """A single movable tooth has no neighbour (clearance inf) and no carrying tooth somewhere: JSON gets null."""
+    d = [c.to_dict() for c in design_checks(Design(ring_teeth=3))]
+    by = {c["name"]: c for c in json.loads(json.dumps(d, allow_nan=False))}  # dumps raises on inf / nan
+    assert by["clearance between neighbouring rollers"]["value"] is None
+    assert by["ring-stage pressure angle (forward)"]["value"] is None

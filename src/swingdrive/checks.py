@@ -93,9 +93,10 @@ class Check:
             raise ValueError(f"status={self.status!r}: choose one of {', '.join(STATUSES)}")
 
     def to_dict(self) -> dict:
+        """Plain JSON-ready fields; a value that is not finite (no neighbour, no carrying tooth) becomes ``None``."""
         out = asdict(self)
         if isinstance(out["value"], float) and not math.isfinite(out["value"]):
-            out["value"] = None if math.isnan(out["value"]) else out["value"]
+            out["value"] = None
         return out
 
 
