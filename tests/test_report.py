@@ -293,7 +293,9 @@ def test_rig_section(tmp_path):
     sec = _section(out.read_text(), "rig")
     assert "rig" in result["sections"]
     assert "Measured against the model" in sec and sec.count("<figure>") == 2
-    assert any(r["requirement"].startswith("Rig: ") for r in result["summary"])
+    rig = [r for r in result["summary"] if r["requirement"].startswith("Rig: ")]
+    assert rig and rig[0]["limit"].startswith("≤ 72 arcsec")  # Wei 2020 sect. 6: 0.02 deg, TE in arcsec throughout
+    assert re.search(r"<td>measured peak-to-peak</td><td class=\"num\">[0-9.]+ arcsec</td>", sec)
 
 
 def test_bad_inputs_are_messages(tmp_path):

@@ -156,9 +156,11 @@ def rig_section(cfg, errors, recording, opts, req):
     names = {"samples": ("samples", ""), "duration_s": ("duration", "s"), "input_speed_rpm": ("input speed", "r/min"),
              "output_speed_rpm": ("output speed", "r/min"), "measured_ratio": ("measured ratio", ""),
              "revolutions": ("output revolutions", ""), "te_peak_to_peak_arcsec": ("TE peak-to-peak (average)", "arcsec"),
-             "te_rms_arcsec": ("TE RMS (average)", "arcsec"), "nonsync_rms_deg": ("non-synchronous RMS", "deg"),
-             "noise_floor_deg": ("noise floor", "deg")}
-    rows = [[n, f"{num(d[k])} {u}".strip()] for k, (n, u) in names.items() if k in d]
+             "te_rms_arcsec": ("TE RMS (average)", "arcsec"), "nonsync_rms_deg": ("non-synchronous TE, RMS", "arcsec"),
+             "noise_floor_deg": ("noise floor of the order spectrum", "arcsec")}
+    to_arcsec = {"nonsync_rms_deg", "noise_floor_deg"}  # TE in one unit throughout: arcsec
+    rows = [[n, f"{num(d[k] * 3600.0 if k in to_arcsec and d[k] is not None else d[k])} {u}".strip()]
+            for k, (n, u) in names.items() if k in d]
     orders = [[o.get("order"), o.get("label", ""), (o.get("amplitude_deg") or float("nan")) * 3600.0]
               for o in d.get("orders", [])][:12]
     repairs = d.get("data", {}).get("repairs", [])
@@ -180,20 +182,26 @@ def rig_section(cfg, errors, recording, opts, req):
     combine = "loaded" if opts.combine == "single" else opts.combine
     c = cmp.compare_with_model(an, cfg.design, errors, model=model, combine=combine)
     cd = c.to_dict()
-    cnames = {"model": ("model", ""), "combine": ("combination of teeth", ""), "shift_deg": ("phase shift applied", "deg"),
+    cnames = {"model": ("model", ""), "combine": ("combination of teeth", ""), "shift_deg": ("phase shift applied (ring angle)", "deg"),
               "max_diff_arcsec": ("largest difference", "arcsec"), "rms_diff_arcsec": ("RMS difference", "arcsec"),
-              "correlation": ("correlation", ""), "measured_peak_to_peak_deg": ("measured peak-to-peak", "deg"),
-              "model_peak_to_peak_deg": ("model peak-to-peak", "deg")}
-    crow = [[n, f"{num(cd[k]) if not isinstance(cd[k], str) else cd[k]} {u}".strip()] for k, (n, u) in cnames.items() if k in cd]
+              "correlation": ("correlation", ""), "measured_peak_to_peak_deg": ("measured peak-to-peak", "arcsec"),
+              "model_peak_to_peak_deg": ("model peak-to-peak", "arcsec")}
+    te_deg = {"measured_peak_to_peak_deg", "model_peak_to_peak_deg"}  # TE in arcsec, as everywhere in the report
+
+    def cval(k):
+        v = cd[k]
+        return v if isinstance(v, str) else num(v * 3600.0 if k in te_deg and v is not None else v)
+
+    crow = [[n, f"{cval(k)} {u}".strip()] for k, (n, u) in cnames.items() if k in cd]
     sec.blocks.append(b.Table("Measured against the model", ["quantity", "value"], crow, widths=[4, 3]))
     if rplot is not None:
         sec.blocks.append(b.Figure(F.adopt(rplot.plot_comparison(c)),
                                    "Measured and model TE (zero mean, model shifted to the best phase), and their difference."))
     if "max_diff_arcsec" in cd:
-        diff_deg = cd["max_diff_arcsec"] / 3600.0
-        lim = cd.get("paper_max_diff_deg", PAPER_RIG_LIMIT_DEG)
+        diff = cd["max_diff_arcsec"]
+        lim = cd.get("paper_max_diff_deg", PAPER_RIG_LIMIT_DEG) * 3600.0
         req.append(b.Requirement("Rig: largest difference between measured and model TE (Wei 2020 sect. 6 criterion)",
-                                 f"≤ {lim:g} deg", f"{num(diff_deg)} deg", "pass" if diff_deg <= lim else "fail"))
+                                 f"≤ {lim:g} arcsec (= {lim / 3600:g}°)", f"{num(diff)} arcsec", "pass" if diff <= lim else "fail"))
     return sec
 
 
