@@ -392,7 +392,8 @@ def test_loaded_drive_section(paper_report):
     d = Design()
     # the paper's errors interfere: no capacity, so the report takes the working torque as rated (stated)
     ds = datasheet(d, dataclasses.replace(LoadSpec(), rated_torque=LoadSpec().torque), paper_errors(d), model="linear")
-    assert f"{num(ds.lost_motion_arcmin)} arcmin" in sec and f"{num(ds.rigidity_Nm_per_arcmin)} N·m/arcmin" in sec
+    # the report's own datasheet rows or, once issue 10 is merged, swingdrive.rig.datasheet's table (same 4 figures)
+    assert f">{num(ds.lost_motion_arcmin)}" in sec and f">{num(ds.rigidity_Nm_per_arcmin)}" in sec
     assert "no torque capacity" in sec
     rows = {r["requirement"]: r for r in result["summary"]}
     p = rows["Loaded: max. Hertz pressure at the working torque 20.00 N·m"]

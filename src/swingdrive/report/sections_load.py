@@ -7,8 +7,8 @@ results summary the contact pressure at the working torque against the allowable
 capacity against the rated torque.
 
 Datasheet table: if the library offers its own table of the datasheet
-(``swingdrive.load.datasheet_table(ds) -> list of (quantity, value, unit)``, issue 10), that is used;
-otherwise :func:`datasheet_rows` below. This is the one hook to switch over.
+(``swingdrive.rig.datasheet.datasheet_table``, issue 10), that is used; otherwise
+:func:`datasheet_rows` below. :func:`_datasheet_table` is the one hook to switch over.
 """
 
 from __future__ import annotations
@@ -43,16 +43,33 @@ def datasheet_rows(ds) -> list:
     ]
 
 
-def _table_rows(ds) -> list:
-    lib, _ = D.optional("swingdrive.load", "datasheet_table")
+def _datasheet_table(cfg, spec, errors, model, ds):
+    """``(headers, rows, widths)`` of the datasheet table.
+
+    Hook for issue 10: when :mod:`swingdrive.rig.datasheet` offers ``datasheet_table`` (predicted,
+    measured and spec columns of the drive's datasheet) with ``table_rows`` and ``HEADERS``, the report
+    shows that table, so that the report, the web app and ``swingdrive datasheet`` state the same rows;
+    otherwise :func:`datasheet_rows`. Only a mismatch of that API (an older or newer signature) falls
+    back; the library's own errors propagate.
+    """
+    lib, _ = D.optional("swingdrive.rig.datasheet", "datasheet_table", "table_rows", "HEADERS")
     if lib is not None:
         try:
-            rows = [[str(q), f"{v} {u}".strip()] for q, v, u in lib.datasheet_table(ds)]
-            if rows:
-                return rows
-        except (TypeError, ValueError):  # another shape than the hook expects: keep the report's own table
-            pass
-    return datasheet_rows(ds)
+            t = lib.datasheet_table(cfg.design, spec, errors, model=model, rated_torque_Nm=ds.rated_torque_Nm)
+            rows = [[str(c) if c is not None else "" for c in r] for r in lib.table_rows(t)]
+        except TypeError:  # another signature than the one this hook was written against
+            rows = None
+        if rows:
+            heads = list(lib.HEADERS)
+            widths = [3.2, 1.4, 1.3, 1.3, 1.2, 1.1, 1.1, 2.4][:len(heads)] + [1.5] * max(0, len(heads) - 8)
+            for r in rows:  # pass / FAIL columns in the report's words
+                for k, h in enumerate(heads):
+                    if h.endswith("vs spec") and r[k]:
+                        r[k] = r[k].upper()
+            # columns empty in every row (no measurement, no spec given) are left out
+            keep = [k for k in range(len(heads)) if k == 0 or any(r[k] not in ("", "-") for r in rows)]
+            return [heads[k] for k in keep], [[r[k] for k in keep] for r in rows], [widths[k] for k in keep]
+    return ["quantity", "value"], datasheet_rows(ds), [5, 3]
 
 
 def loaded_section(load, cfg, errors, opts, req):
@@ -89,7 +106,9 @@ def loaded_section(load, cfg, errors, opts, req):
         sec.blocks.append(Para(note, "warning"))
     for w in ds.warnings:
         sec.blocks.append(Para(f"Warning: {w}", "warning"))
-    sec.blocks.append(Table("Datasheet of the loaded drive", ["quantity", "value"], _table_rows(ds), widths=[5, 3]))
+    heads, rows, widths = _datasheet_table(cfg, spec, errors, model, ds)
+    sec.blocks.append(Table("Datasheet of the loaded drive", heads, rows, widths=widths,
+                            status_col=heads.index("predicted vs spec") if "predicted vs spec" in heads else None))
     sec.blocks.append(Figure(F.torque_angle_figure(ds), "Torque-angle curve from -T_R to +T_R (wind-up averaged over the "
                                                         "WG positions); the band is ±3 % of T_R, where lost motion is read."))
     sec.blocks.append(Figure(F.load_sharing_figure(ds, cfg.design),
