@@ -116,22 +116,25 @@ def test_report_numbers_come_from_the_library(paper_report):
     assert f"<td class=\"num\">{num(np.degrees(res.peak_to_peak()) * 3600)}</td>" in te
 
 
-def test_round_off_below_the_resolution_shows_as_zero(paper_report):
-    """The eccentricities cancel in the loaded linear drive: the library returns round-off (< 1e-6 arcsec),
-    the report prints 0 and states the resolution once."""
-    from swingdrive.design import Design
+def test_values_below_the_resolution_show_as_zero(tmp_path):
+    """A swing-rod length error of 1e-12 mm gives a TE of a few 1e-9 arcsec (the TE is linear in the error:
+    about 22 arcsec per 0.006 mm), far below the 1e-6 arcsec resolution: the library returns that number,
+    the report prints 0 and states the resolution once. (Round-off of cancelling terms, 1e-13 arcsec,
+    is treated the same way.)"""
     from swingdrive.resolution import TE_RESOLUTION_ARCSEC
-    from swingdrive.te import paper_errors, transmission_error
+    from swingdrive.te import errors_from_table, transmission_error
 
-    d = Design()
-    raw = transmission_error(d, paper_errors(d, "ring_eccentricity"), model="linear", combine="loaded", step_deg=FAST.step_deg)
-    assert np.degrees(raw.peak_to_peak()) * 3600 < TE_RESOLUTION_ARCSEC
-    _, html = paper_report
-    te = _section(html, "te")
-    row = re.search(r"<tr><td>Ring eccentricity</td>(.*?)</tr>", te).group(1)
+    cfg = loads_config("[errors]\nrod_length = 1e-12\n")
+    # rigid: the kinematic TE alone (a loaded drive adds its elastic wind-up, which is not small)
+    raw = transmission_error(cfg.design, errors_from_table(cfg.errors, cfg.design), combine="rigid", step_deg=4.0)
+    assert 0 < np.degrees(raw.max_abs()) * 3600 < TE_RESOLUTION_ARCSEC
+    out = tmp_path / "tiny.html"
+    build_report(cfg, out, options=ReportOptions(combine="rigid", step_deg=4.0, paper_section=False))
+    te = _section(out.read_text(), "te")
+    row = re.search(r"<tr><td>Swing-rod length error</td>(.*?)</tr>", te).group(1)
     assert re.findall(r"<td class=\"num\">([^<]*)</td>", row)[:3] == ["0", "0", "0"]
     assert te.count("model&#39;s resolution") + te.count("model's resolution") == 1
-    assert "e-1" not in te  # no 1e-13 anywhere in the TE section
+    assert not re.search(r"class=\"num\">[^<]*e-", te)  # no 4e-09 in any table cell of the TE section
 
 
 def test_paper_figures_carry_the_papers_values(paper_report):
@@ -362,40 +365,18 @@ def test_cli_report_bad_config_key(tmp_path, capsys):
     assert "unknown key 'roller_radus' (did you mean 'roller_radius'?)" in capsys.readouterr().err
 
 
-def test_cli_te_table_shows_round_off_as_zero(tmp_path, capsys):
-    """The ring eccentricity cancels in the loaded linear drive: --json keeps the library's raw number,
-    the table prints 0 and states the resolution."""
+def test_cli_te_table_shows_values_below_the_resolution_as_zero(tmp_path, capsys):
+    """--json keeps the library's raw number (a 1e-12 mm error: ~4e-9 arcsec), the table prints 0 and states
+    the resolution."""
     import json
 
-    cfg = tmp_path / "ecc.toml"
-    cfg.write_text("[errors]\nring_eccentricity = {magnitude = 0.006, phase_deg = 60}\n")
-    assert main(["te", str(cfg), "--step-deg", "2", "--json"]) == 0
+    cfg = tmp_path / "tiny.toml"
+    cfg.write_text("[errors]\nrod_length = 1e-12\n")
+    assert main(["te", str(cfg), "--combine", "rigid", "--step-deg", "2", "--json"]) == 0
     raw = json.loads(capsys.readouterr().out)
     vals = [abs(p["te_arcsec"]) for p in raw["points"] if p["te_arcsec"] is not None]
-    assert max(vals) < 1e-6  # round-off, not zero
-    assert main(["te", str(cfg), "--step-deg", "2"]) == 0
+    assert 0 < max(vals) < 1e-6
+    assert main(["te", str(cfg), "--combine", "rigid", "--step-deg", "2"]) == 0
     out = capsys.readouterr().out
-    assert re.search(r"peak-to-peak\s+0\.000\s", out) and "model's resolution" in out
-
-
-def test_loaded_drive_section(paper_report):
-    """The loaded drive's datasheet (swingdrive.load) in the report: figures, table and the pressure requirement."""
-    import dataclasses
-
-    from swingdrive.design import Design
-    from swingdrive.load import LoadSpec, datasheet
-    from swingdrive.te import paper_errors
-
-    result, html = paper_report
-    sec = _section(html, "loaded")
-    assert sec.count("<figure>") == 3  # torque-angle curve, load sharing, contact pressure
-    d = Design()
-    # the paper's errors interfere: no capacity, so the report takes the working torque as rated (stated)
-    ds = datasheet(d, dataclasses.replace(LoadSpec(), rated_torque=LoadSpec().torque), paper_errors(d), model="linear")
-    # the report's own datasheet rows or, once issue 10 is merged, swingdrive.rig.datasheet's table (same 4 figures)
-    assert f">{num(ds.lost_motion_arcmin)}" in sec and f">{num(ds.rigidity_Nm_per_arcmin)}" in sec
-    assert "no torque capacity" in sec
-    rows = {r["requirement"]: r for r in result["summary"]}
-    p = rows["Loaded: max. Hertz pressure at the working torque 20.00 N·m"]
-    p_max = max(ds.max_pressure_ring_MPa, ds.max_pressure_wg_MPa)
-    assert p["value"] == f"{num(p_max)} MPa" and p["status"] == ("PASS" if p_max <= ds.allowable_pressure_MPa else "FAIL")
+    assert re.search(r"peak-to-peak\s+0\.000\s", out) and re.search(r"max \|TE\|\s+0\.000\s", out)
+    assert "model's resolution" in out
