@@ -47,11 +47,11 @@ def _unit(key: str) -> str:
 
 
 def _check_value(check) -> str:
-    if check.value is None:
+    if check.value is None or not math.isfinite(check.value):  # no neighbour, no carrying tooth: the message says why
         return "-"
     if check.unit == "":
         return f"{check.value:g}"
-    return f"{_fmt(check.value)} {check.unit}"
+    return f"{_fmt(check.value)} {check.unit}"  # full precision here; the report rounds to 4 figures
 
 
 def cmd_design(args) -> int:

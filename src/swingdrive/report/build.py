@@ -141,7 +141,7 @@ def pretty(text: str) -> str:
 
 def check_value(c) -> str:
     """A check's value with its unit; counts as integers."""
-    if c.value is None:
+    if c.value is None or not math.isfinite(c.value):
         return "-"
     if c.unit == "" and float(c.value).is_integer():
         return str(int(c.value))
