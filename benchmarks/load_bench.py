@@ -59,18 +59,30 @@ def main(argv=None):
           f"(goal < 1 s at 36 positions), {t / t_mm:.0f} matmul-times")
     t = _best_of(lambda: datasheet(d, LoadSpec(), None, "exact", wg_angle=phi), repeat)
     print(f"datasheet error-free, rated = capacity: {t:.3f} s, {t / t_mm:.0f} matmul-times")
-    from swingdrive.analysis.load_tolerance import load_monte_carlo
-    from swingdrive.analysis.tolerance import tolerances_from_table
+    from swingdrive.analysis.load_tolerance import LoadedEvaluator, load_monte_carlo
+    from swingdrive.analysis.tolerance import draw_assemblies, tolerances_from_table
 
     spec = tolerances_from_table(None, d)  # the paper's tolerances: 0.006 mm on every error
     n_asm = 256 if args.quick else 2048
+    # before / after: the first version's cold-started solves (warm=False) against the warm start from
+    # the error-free tangent state, on the same assemblies; both as matmul-times per 1e4 assemblies
+    ev = LoadedEvaluator(d, spec, positions=72)
+    z = draw_assemblies(spec, 1, 0, n_asm) * spec.scale()
+    per = {}
+    for warm in (False, True):
+        t0 = time.perf_counter()
+        for a in range(0, n_asm, 512):
+            ev.figures(z[a:a + 512], warm=warm)
+        per[warm] = (time.perf_counter() - t0) / n_asm * 1e4
+    print(f"tolerance, loaded drive, figures of {n_asm} assemblies x 72 positions: before (cold start) "
+          f"{per[False]:.1f} s per 1e4 = {per[False] / t_mm:.0f} matmul-times; after (warm start) {per[True]:.1f} s "
+          f"per 1e4 = {per[True] / t_mm:.0f} matmul-times; speed-up {per[False] / per[True]:.2f}x")
     t0 = time.perf_counter()
     r = load_monte_carlo(d, spec, samples=n_asm, seed=1, positions=72)
     t = time.perf_counter() - t0
     print(f"tolerance, loaded drive: {n_asm} assemblies x 72 positions (lost motion, backlash, preload, loaded TE): "
           f"{t:.2f} s, {t / n_asm * 1e4:.1f} s per 1e4 assemblies (goal < 10 s), {t / t_mm / n_asm * 1e4:.0f} "
           f"matmul-times per 1e4; {r.exact_resolves} of {n_asm} re-solved exactly")
-
 
 if __name__ == "__main__":
     main()

@@ -83,3 +83,23 @@ def test_sobol_indices_of_lost_motion():
     by = {i["group"]: i for i in d["indices"]}
     # 0.1 nm of ring eccentricity cannot move a lost motion that 4 um rod errors spread over ~0.1 arcmin
     assert by["ring_eccentricity"]["ST"] < 0.05 and by["rod_length"]["ST"] > 0.8
+
+
+@pytest.mark.parametrize("law", ["hertz", "linear"])
+def test_warm_started_figures_reproduce_the_cold_started_solves(law):
+    """The fast path (warm start from the error-free tangent state, zero-torque solve only where the
+    drive is preloaded) must give the same figures as the first version's cold-started solves."""
+    from swingdrive.analysis.load_tolerance import LoadedEvaluator
+
+    load = LoadSpec(rated_torque=100.0) if law == "hertz" else LoadSpec(rated_torque=100.0, contact_law="linear",
+                                                                         contact_stiffness=2e5)
+    ev = LoadedEvaluator(D, SPEC, load=load, positions=POS)
+    z = draw_assemblies(SPEC, 5, 0, 64) * SPEC.scale()
+    cold, warm = ev.figures(z, warm=False), ev.figures(z)
+    assert np.array_equal(cold["resolved"], warm["resolved"])
+    assert 0 < warm["resolved"].sum()  # the exact re-solve is exercised
+    assert (warm["pre"] > 0).any() and (warm["bl"] > 0).any()  # both preloaded and free drives are exercised
+    # both solve the same strictly monotone balance to a relative residual of 1e-13: agreement to
+    # round-off of the figures (1e-9 relative leaves room for the division by a tangent stiffness)
+    for k, unit_abs in (("lm", 1e-10), ("bl", 0.0), ("pre", 1e-6), ("p2p", 1e-9), ("mean", 1e-9)):
+        np.testing.assert_allclose(warm[k], cold[k], rtol=1e-9, atol=unit_abs, err_msg=k)

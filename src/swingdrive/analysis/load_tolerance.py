@@ -33,6 +33,7 @@ from swingdrive.load.solver import (
     RAD_PER_ARCMIN,
     RAD_PER_ARCSEC,
     ToothSet,
+    _forces,
     solve_tooth_set,
     tangent_weights,
     tooth_set_from_te,
@@ -205,10 +206,29 @@ class LoadedEvaluator:
         self.torques = np.array([-0.03 * self.t_r, 0.03 * self.t_r, 0.0])
         d0 = solve_tooth_set(base, load, self.torques[:2]).mesh_dtheta
         self.error_free_lost_motion_arcmin = float((d0[:, 0] - d0[:, 1]).max() / RAD_PER_ARCMIN)
+        # the warm start of every exact solve: the error-free tangent state at each torque (+-3 % T_R and
+        # the load torque), moved by the linearised TE of the assembly's gaps
+        warm_t = np.array([self.torques[0], self.torques[1], self.t_load])
+        sol0 = solve_tooth_set(base, load, warm_t, pressures=False)
+        _, dp0 = _forces(base, sol0.mesh_dtheta)
+        k0 = base.arm[:, None, :] ** 2 * dp0  # (n_pos, 3, n_t) tangent tooth stiffnesses
+        tot = k0.sum(-1, keepdims=True)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            per = np.where(tot > 0, base.arm[:, None, :] * dp0 / np.where(tot > 0, tot, 1.0), 0.0)
+        self.warm_x0 = sol0.mesh_dtheta  # (n_pos, 3) [rad]
+        self.warm_coeffs = np.einsum("pit,ptk->pik", per, self.gaps)  # (n_pos, 3, K) [rad/mm]
 
-    def figures(self, z, lost_motion_only: bool = False) -> dict:
+    def figures(self, z, lost_motion_only: bool = False, warm: bool = True) -> dict:
         """Per-assembly ``lm`` (lost motion [arcmin]), ``bl`` (backlash [arcmin]), ``pre`` (preload [N]),
-        ``p2p`` and ``mean`` (loaded TE [arcsec]) and ``resolved`` for parameters ``z`` (n, K) [mm]."""
+        ``p2p`` and ``mean`` (loaded TE [arcsec]) and ``resolved`` for parameters ``z`` (n, K) [mm].
+
+        ``warm=True`` starts every exact solve from the linearisation about the error-free tangent
+        state and solves the zero-torque equilibrium only where the drive is preloaded (elsewhere the
+        preload is 0 by definition); ``warm=False`` is the cold-started path of the first version,
+        kept as the reference the warm path must reproduce to round-off (tests/test_load_tolerance.py).
+        """
+        if warm:
+            return self._figures_warm(z, lost_motion_only)
         base, load, t_load = self.base, self.load, self.t_load
         n = z.shape[0]
         n_pos = base.arm.shape[0]
@@ -242,3 +262,66 @@ class LoadedEvaluator:
         out["mean"] = te.mean(axis=1) / RAD_PER_ARCSEC
         return out
 
+
+    def _warm_solve(self, g, rows, which, torque):
+        """Exact mesh deviations [rad] (len(rows),) of assembly-position ``rows`` at ``torque`` [N·m],
+        warm-started from error-free tangent state ``which`` (0: -3 %, 1: +3 % T_R, 2: load torque)."""
+        n_pos = self.base.arm.shape[0]
+        a, p = np.divmod(rows, n_pos)
+        ts = _stacked_rows(self.base, g.reshape(-1, g.shape[-1])[rows], p)
+        x0 = self.warm_x0[p, which] + np.einsum("nk,nk->n", self._z[a], self.warm_coeffs[p, which])
+        # first bracket: the linearisation is good to a small part of the deviation it predicts; the
+        # bracket widens itself (x3 per step) where a tooth engaging or unloading moves the root further
+        width = 0.02 * np.abs(x0) + 0.02 * np.abs(self.warm_x0[p, which]) + 1e-7
+        return solve_tooth_set(ts, self.load, [torque], pressures=False, x0=x0[:, None],
+                               width0=width[:, None]).mesh_dtheta[:, 0], ts
+
+    def _figures_warm(self, z, lost_motion_only):
+        base, t_load = self.base, self.t_load
+        n = z.shape[0]
+        n_pos, n_t = base.arm.shape
+        self._z = z
+        g = np.einsum("ptk,nk->npt", self.gaps, z)  # (n, n_pos, n_t) [mm]
+        every = np.arange(n * n_pos)
+        lo_t, ts_all = self._warm_solve(g, every, 0, self.torques[0])
+        hi_t, _ = self._warm_solve(g, every, 1, self.torques[1])
+        out = {"lm": ((lo_t - hi_t).reshape(n, n_pos) / RAD_PER_ARCMIN).max(1)}
+        if lost_motion_only:
+            return out
+        lo, hi = zero_torque_interval(ts_all)
+        out["bl"] = (np.maximum(hi - lo, 0.0) / RAD_PER_ARCMIN).reshape(n, n_pos).max(1)
+        pre = np.zeros(n * n_pos)
+        tight = np.flatnonzero(hi - lo <= 0)  # preloaded: the zero-torque state lies in [hi, lo]
+        if tight.size:
+            a, p = np.divmod(tight, n_pos)
+            ts = _stacked_rows(base, g.reshape(-1, n_t)[tight], p)
+            mid = 0.5 * (lo[tight] + hi[tight])
+            half = 0.5 * (lo[tight] - hi[tight]) + 1e-12
+            x = solve_tooth_set(ts, self.load, [0.0], pressures=False, x0=mid[:, None], width0=half[:, None])
+            pre[tight] = x.force_ring[:, 0, :].max(-1)
+        out["pre"] = pre.reshape(n, n_pos).max(1)
+        te_lin = z @ self.te_coeffs.T  # (n, n_pos) [rad], the part the errors add
+        s_lin = g - base.arm[None] * (self.te0[None, :] + te_lin)[..., None]
+        flip = (s_lin > 0) != self.loaded0[None]
+        force = (np.abs(s_lin) / base.compliance[None]) ** (1.0 / base.exponent)
+        changed = (flip & (np.abs(base.arm)[None] * force > RESOLVE_REL * 1000.0 * max(abs(t_load), 1e-9))).any(axis=(1, 2))
+        te = te_lin.copy()
+        if changed.any():
+            idx = np.flatnonzero(changed)
+            rows = (idx[:, None] * n_pos + np.arange(n_pos)[None, :]).ravel()
+            exact, _ = self._warm_solve(g, rows, 2, t_load)
+            te[idx] = exact.reshape(len(idx), n_pos) - self.te0[None, :]
+        out["resolved"] = changed
+        out["p2p"] = np.ptp(te, axis=1) / RAD_PER_ARCSEC
+        out["mean"] = te.mean(axis=1) / RAD_PER_ARCSEC
+        self._z = None
+        return out
+
+
+def _stacked_rows(base: ToothSet, g, pos) -> ToothSet:
+    """Tooth set of rows with gaps ``g`` (m, n_teeth) [mm] at positions ``pos`` (m,) of ``base``."""
+    arm = base.arm[pos]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        e = np.where(arm != 0, g / np.where(arm != 0, arm, 1.0), 0.0)
+    return ToothSet(base.wg_angle[pos], base.teeth, arm, base.arm_wg[pos], base.rho[pos], g, base.compliance[pos],
+                    base.exponent, base.radius_wg[pos], base.radius_ring[pos], e)

@@ -264,8 +264,10 @@ def _torque(ts: ToothSet, dtheta):
     return (arm * p).sum(-1), (arm**2 * dp).sum(-1)
 
 
-def _torque_rows(ts: ToothSet, rows, dtheta):
-    """Ring torque [N·mm] and ``-dF/d dtheta`` for flat pairs: row indices ``rows`` and deviations ``dtheta`` (m,)."""
+def _torque_rows(ts: ToothSet, rows, dtheta, internal: bool = False):
+    """Ring torque [N·mm] and ``-dF/d dtheta`` for flat pairs: row indices ``rows`` and deviations ``dtheta`` (m,).
+
+    ``internal=True`` also returns ``sum |OT_s P|`` [N·mm], the scale of the sum's round-off."""
     arm = ts.arm[rows]
     sp = np.maximum(ts.gap[rows] - arm * dtheta[:, None], 0.0)
     n = 1.0 / ts.exponent
@@ -276,11 +278,24 @@ def _torque_rows(ts: ToothSet, rows, dtheta):
         p = (sp / ts.compliance[rows]) ** n
         with np.errstate(divide="ignore", invalid="ignore"):
             dp = np.where(sp > 0.0, n * p / np.where(sp > 0.0, sp, 1.0), 0.0)
-    return (arm * p).sum(-1), (arm * arm * dp).sum(-1)
+    ap = arm * p
+    if internal:
+        return ap.sum(-1), (arm * arm * dp).sum(-1), np.abs(ap).sum(-1)
+    return ap.sum(-1), (arm * arm * dp).sum(-1)
 
 
-def _solve(ts: ToothSet, target):
-    """``dtheta`` [rad] (n_phi, n_T) with ``_torque = target`` [N·mm] (n_phi, n_T) and a converged flag."""
+def _solve(ts: ToothSet, target, x0=None, width0=None):
+    """``dtheta`` [rad] (n_phi, n_T) with ``_torque = target`` [N·mm] (n_phi, n_T) and a converged flag.
+
+    ``x0`` and ``width0`` (n_phi, n_T) [rad], optional: a starting point and half-width of the first
+    bracket (a warm start, e.g. the linearisation about the error-free state). The bracket is
+    widened until it holds the root, so a poor guess costs iterations, never the answer: the root
+    is unique wherever a tooth carries, and the result agrees with the cold start to the solver's
+    tolerance.
+    """
+    if x0 is not None:
+        return _warm_newton(ts, target, np.asarray(x0, dtype=float) * np.ones_like(target),
+                            np.asarray(width0, dtype=float) * np.ones_like(target))
     e = ts.kinematic_te
     big = np.abs(ts.arm) > 0.05 * np.abs(ts.arm).max()
     n_big = big.sum(axis=1)
@@ -292,6 +307,12 @@ def _solve(ts: ToothSet, target):
     spread = np.where(big, np.abs(e - centre[:, :1]), 0.0).max(axis=1)[:, None]
     c_min = ts.compliance.min(axis=1)[:, None]
     width = spread + (c_min * (np.abs(target) / arm_max + 1e-6) ** ts.exponent) / arm_max + 1e-12
+    return _bracketed_newton(ts, target, centre, width)
+
+
+def _bracketed_newton(ts: ToothSet, target, centre, width):
+    """The safeguarded Newton iteration of :func:`_solve` from the bracket ``centre +- width`` [rad]."""
+    arm_max = np.maximum(np.abs(ts.arm).max(axis=1)[:, None], ARM_FLOOR)
     lo = centre - width
     hi = centre + width
     # a torque of one sign needs a tooth with a moment arm of that sign (one tooth in return cannot
@@ -335,6 +356,54 @@ def _solve(ts: ToothSet, target):
         xn = np.where(conv, xa, np.where(ok, newton, 0.5 * (la + ha)))
         # an exhausted bracket (zero-torque interval, round-off) is solved
         conv = conv | (ha - la <= 4e-16 * np.maximum(np.abs(xn), 1e-6))
+        x[act] = xn
+        done[act[conv]] = True
+        act = act[~conv]
+        if act.size == 0:
+            break
+    x, done = x.reshape(n_phi, n_t), done.reshape(n_phi, n_t)
+    return np.where(feasible, x, np.nan), done & feasible
+
+
+def _warm_newton(ts: ToothSet, target, x0, step0):
+    """Safeguarded Newton from a good guess ``x0`` [rad], the bracket built as it goes.
+
+    No bracket is evaluated up front: every iterate's residual tightens one end (``F`` decreasing);
+    a Newton step that leaves the bracket (or a flat ``F``, no tooth touching) is replaced by
+    bisection once both ends are known, else by a step of ``step0`` doubling each time toward the
+    root. Converged when the residual is round-off: ``TOL_REL`` times the larger of the target and
+    the internal torque ``sum |OT_s P|`` (a preloaded drive at zero torque balances tooth torques of
+    ~1e5 N·mm against each other, whose sum cannot be known better than that), or when the bracket
+    is exhausted.
+    """
+    feasible = np.where(target > 0, (ts.arm > 0).any(1)[:, None], True) & np.where(
+        target < 0, (ts.arm < 0).any(1)[:, None], True)
+    target = np.where(feasible, target, 0.0)
+    n_phi, n_t = target.shape
+    rows = np.repeat(np.arange(n_phi), n_t)
+    tgt, x, step = target.ravel(), x0.ravel().copy(), np.abs(step0.ravel()) + 1e-12
+    lo = np.full(tgt.size, -np.inf)
+    hi = np.full(tgt.size, np.inf)
+    done = np.zeros(tgt.size, dtype=bool)
+    act = np.arange(tgt.size)
+    for _ in range(MAX_ITER):
+        xa = x[act]
+        f, k, f_abs = _torque_rows(ts, rows[act], xa, internal=True)
+        res = f - tgt[act]
+        conv = np.abs(res) <= TOL_REL * np.maximum(np.abs(tgt[act]), f_abs) + 1e-14
+        la = np.where(res > 0, xa, lo[act])
+        ha = np.where(res < 0, xa, hi[act])
+        lo[act], hi[act] = la, ha
+        with np.errstate(divide="ignore", invalid="ignore"):
+            newton = xa + res / k
+        ok = (k > 0) & (newton > la) & (newton < ha)
+        both = np.isfinite(la) & np.isfinite(ha)
+        st = step[act]
+        walk = np.where(res > 0, xa + st, xa - st)
+        mid = 0.5 * (np.where(both, la, 0.0) + np.where(both, ha, 0.0))
+        xn = np.where(conv, xa, np.where(ok, newton, np.where(both, mid, walk)))
+        step[act] = np.where(ok | both, st, 2.0 * st)
+        conv = conv | (both & (ha - la <= 4e-16 * np.maximum(np.abs(xn), 1e-6)))
         x[act] = xn
         done[act[conv]] = True
         act = act[~conv]
@@ -410,15 +479,17 @@ def _check_torque(torque):
     return t
 
 
-def solve_tooth_set(ts: ToothSet, load: LoadSpec, torque, pressures: bool = True) -> LoadSolution:
+def solve_tooth_set(ts: ToothSet, load: LoadSpec, torque, pressures: bool = True, x0=None,
+                    width0=None) -> LoadSolution:
     """Equilibrium for a prepared :class:`ToothSet` at torques ``torque`` [N·m] (1-D).
 
     ``pressures=False`` skips the Hertz pressures and half-widths (returned as zeros): the Monte
-    Carlo needs only forces and angles.
+    Carlo needs only forces and angles. ``x0``, ``width0`` (n_phi, n_T) [rad]: an optional warm
+    start of the mesh deviation and the half-width of its first bracket (:func:`_solve`).
     """
     t = _check_torque(torque)
     target = np.broadcast_to(1000.0 * t[None, :], (len(ts.wg_angle), len(t))).copy()
-    x, conv = _solve(ts, target)
+    x, conv = _solve(ts, target, x0, width0)
     p, dp = _forces(ts, x)
     arm = ts.arm[:, None, :]
     k_mesh = (arm**2 * dp).sum(-1) / 1000.0  # [N·m/rad]
