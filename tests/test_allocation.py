@@ -137,3 +137,69 @@ def test_groups_without_influence_are_released_to_their_bound_and_named():
     res = allocate(D, tab, spec_rad=40 * ARCSEC, yield_target=0.9, **FAST)
     assert res.at_upper_bound == ["wg_eccentricity"]
     assert res.to_dict()["at_upper_bound"] == ["wg_eccentricity"]
+
+
+# --- lost motion as the metric (issue 9) ---------------------------------------------------------
+
+LM_TAB = {"rod_length": {"tolerance": 0.004}, "ring_profile": {"tolerance": 0.004},
+          "wg_eccentricity": {"tolerance": 0.004}}
+LM_FAST = dict(samples=300, verify_samples=2000, positions=12)  # 12 WG positions, small samples: a test, not a study
+
+
+def test_lost_motion_allocation_meets_its_yield_and_a_tighter_budget_costs_more():
+    from swingdrive.analysis.load_tolerance import load_monte_carlo
+    from swingdrive.load import LoadSpec
+
+    load = LoadSpec(rated_torque=100.0)
+    res = {}
+    for budget in (0.35, 0.28):  # arcmin; the 90 % quantile at the drawing's 4 um is ~0.54 (measured, module docstring)
+        r = allocate(D, LM_TAB, metric="lost_motion", spec_lost_motion_arcmin=budget, yield_target=0.9, load=load,
+                     seed=0, **LM_FAST)
+        assert r.success and r.metric == "lost_motion"
+        lo, hi = r.verified_ci
+        # the fresh verification meets the target within its 95 % Wilson interval
+        assert hi >= 0.9 and lo <= r.verified_yield <= hi
+        # and it is the lost-motion yield of those tolerances on those fresh assemblies
+        check = load_monte_carlo(D, r.spec, samples=2000, seed=2, load=load, positions=12,
+                                 spec_lost_motion_arcmin=budget)
+        assert r.verified_yield == pytest.approx(check.lost_motion_yield, abs=0)
+        assert r.to_dict()["spec_lost_motion_arcmin"] == budget and r.to_dict()["spec_arcsec"] is None
+        res[budget] = r
+    assert res[0.28].cost > res[0.35].cost  # a tighter budget needs tighter (dearer) tolerances
+
+
+@pytest.mark.parametrize("kw, match", [
+    ({"metric": "lost_motion"}, r"spec_lost_motion_arcmin: required"),
+    ({"metric": "lost_motion", "spec_lost_motion_arcmin": -1.0}, r"spec_lost_motion_arcmin=-1 arcmin: must not be negative"),
+    ({"metric": "lost_motion", "spec_lost_motion_arcmin": 0.0}, r"spec_lost_motion_arcmin=0: the lost-motion budget must be positive"),
+    ({"metric": "lost_motion", "spec_lost_motion_arcmin": 0.3, "spec_rad": 1e-4}, r"spec_rad: a TE budget is not used"),
+    ({"spec_lost_motion_arcmin": 0.3}, r"spec_lost_motion_arcmin: a lost-motion budget needs metric='lost_motion'"),
+    ({"metric": "backlash", "spec_lost_motion_arcmin": 0.3}, r"metric"),
+])
+def test_bad_lost_motion_allocation_arguments(kw, match):
+    with pytest.raises(ConfigError, match=match):
+        allocate(D, LM_TAB, yield_target=0.9, **LM_FAST, **kw)
+
+
+def test_cli_allocate_lost_motion(capsys, tmp_path):
+    cfg = tmp_path / "d.toml"
+    cfg.write_text("[tolerances]\nrod_length = {tolerance = 0.004}\nring_profile = {tolerance = 0.004}\n"
+                   "[load]\nrated_torque = 100\n")
+    rc = main(["allocate", str(cfg), "--spec-lost-motion-arcmin", "0.3", "--yield", "0.9", "--samples", "300",
+               "--verify-samples", "2000", "--positions", "12", "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert rc == 0 and out["success"] and out["metric"] == "lost_motion"
+    assert set(out["tolerances_mm"]) == {"rod_length", "ring_profile"}
+    assert out["verified_yield_ci"][1] >= 0.9
+    for argv, what in ((["--spec-lost-motion-arcmin", "0"], "--spec-lost-motion-arcmin"),
+                       (["--spec-lost-motion-arcmin", "nan"], "--spec-lost-motion-arcmin"),
+                       (["--spec-lost-motion-arcmin", "0.3", "--spec-arcsec", "40"], "--spec-arcsec / --spec-lost-motion-arcmin"),
+                       ([], "--spec-arcsec / --spec-lost-motion-arcmin"),
+                       (["--spec-lost-motion-arcmin", "0.3", "--positions", "0"], "--positions")):
+        try:  # argparse type errors exit 2 via SystemExit, domain errors return 2
+            rc = main(["allocate", str(cfg), "--yield", "0.9", *argv])
+        except SystemExit as exc:
+            rc = exc.code
+        assert rc == 2
+        err = capsys.readouterr().err
+        assert what in err and err.count("\n") == 1, err

@@ -212,15 +212,29 @@ def cmd_sensitivity(args) -> int:
 def cmd_allocate(args) -> int:
     from swingdrive.analysis.allocation import allocate
 
+    lost = args.spec_lost_motion_arcmin is not None
+    if lost == (args.spec_arcsec is not None):
+        raise ConfigError("--spec-arcsec / --spec-lost-motion-arcmin: give exactly one budget (peak-to-peak TE "
+                          "[arcsec] or lost motion [arcmin])")
+    if lost and args.model not in FIRST_ORDER_MODELS:
+        raise ConfigError(f"--model {args.model}: the lost-motion allocation takes a first-order gap model "
+                          f"({', '.join(FIRST_ORDER_MODELS)})")
     cfg = load_config_warned(args.config)
-    res = allocate(cfg.design, _tolerance_spec(cfg), spec_rad=_spec_rad(args.spec_arcsec), yield_target=args.yield_,
-                   samples=args.samples, verify_samples=args.verify_samples, seed=args.seed, model=args.model,
-                   combine=args.combine, step_deg=args.step_deg, bounds_factor=args.bounds_factor)
+    if lost:
+        res = allocate(cfg.design, _tolerance_spec(cfg), metric="lost_motion",
+                       spec_lost_motion_arcmin=args.spec_lost_motion_arcmin, yield_target=args.yield_,
+                       samples=args.samples, verify_samples=args.verify_samples, seed=args.seed, model=args.model,
+                       bounds_factor=args.bounds_factor, load=cfg.load, positions=args.positions)
+        what, budget = "lost motion", f"{args.spec_lost_motion_arcmin:g} arcmin"
+    else:
+        res = allocate(cfg.design, _tolerance_spec(cfg), spec_rad=_spec_rad(args.spec_arcsec), yield_target=args.yield_,
+                       samples=args.samples, verify_samples=args.verify_samples, seed=args.seed, model=args.model,
+                       combine=args.combine, step_deg=args.step_deg, bounds_factor=args.bounds_factor)
+        what, budget = "peak-to-peak", f"{args.spec_arcsec:g}\""
     if args.json:
         print_json(res.to_dict())
         return 0 if res.success else 1
-    print(f"tolerance allocation: peak-to-peak <= {args.spec_arcsec:g}\" for {100 * args.yield_:g} % of drives, "
-          f"cost sum c_k / t_k")
+    print(f"tolerance allocation: {what} <= {budget} for {100 * args.yield_:g} % of drives, cost sum c_k / t_k")
     print_table([[g, f"{res.initial_tolerances[g] * 1000:.2f}", f"{t * 1000:.2f}", f"{res.costs[g]:g}"]
                  for g, t in res.tolerances.items()], ["error group", "start [um]", "allocated [um]", "cost factor"])
     lo, hi = res.verified_ci
@@ -232,7 +246,7 @@ def cmd_allocate(args) -> int:
     print(res.message)
     if res.at_upper_bound:
         print(f"at the loosest allowed tolerance ({args.bounds_factor:g} x start): {', '.join(res.at_upper_bound)}; "
-              f"the peak-to-peak TE of the {args.combine} drive barely depends on them under the {args.model} model, "
+              f"the {what} of the {'loaded' if lost else args.combine} drive barely depends on them under the {args.model} model, "
               f"so set them from other needs (load sharing, backlash, assembly)")
     return 0 if res.success else 1
 
@@ -289,7 +303,12 @@ def register(subparsers) -> None:
 
     p = subparsers.add_parser("allocate", help="cheapest tolerances meeting a TE budget at a yield")
     _common(p, samples=DEFAULT_OPT_SAMPLES, models=FIRST_ORDER_MODELS)
-    p.add_argument("--spec-arcsec", type=float, required=True, help="peak-to-peak TE budget [arcsec]")
+    p.add_argument("--spec-arcsec", type=float, default=None, help="peak-to-peak TE budget [arcsec]")
+    p.add_argument("--spec-lost-motion-arcmin", type=bounded_number("--spec-lost-motion-arcmin", unit="arcmin", minimum=0.0,
+                   min_inclusive=False), default=None,
+                   help="lost-motion budget [arcmin] of the loaded drive under [load] (instead of --spec-arcsec; docs/load.md)")
+    p.add_argument("--positions", type=bounded_number("--positions", integer=True, minimum=2), default=72,
+                   help="WG positions of the lost motion (default 72)")
     p.add_argument("--yield", dest="yield_", type=float, required=True, help="required fraction of drives, in (0, 1)")
     p.add_argument("--verify-samples", type=int, default=DEFAULT_VERIFY_SAMPLES)
     p.add_argument("--bounds-factor", type=float, default=10.0,
