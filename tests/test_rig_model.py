@@ -90,10 +90,19 @@ def _truth(ident, errors):
     return np.array([vec[full.index(n)] if n in full else 0.0 for n in ident.base_names])
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "MODEL.md sect. 9: the virtual rig records the elastic loaded drive at 20 N·m, in which 6 um errors open "
-    "contacts and the TE is not linear in the errors; the linear identification (tangent of the equilibrium) "
-    "is then biased beyond its stated sigma. Needs a nonlinear (Gauss-Newton on solve_load) identification."))
+NONLINEAR_REASON = (
+    "not a bias, a misfit (docs/rig.md, 'Identification of the loaded drive'): the virtual rig records the elastic "
+    "loaded drive at 20 N·m (MODEL.md sect. 9), in which 6 um errors open contacts, so its TE is not linear in the "
+    "errors. The fit is against the right linear model (the tangent influence matrix of the loaded equilibrium, with "
+    "the error-free drive's wind-up and mesh ripple removed) and its estimates stay within 3 sigma (measured max |z| "
+    "2.3 restricted, 2.9 all groups; test below), but it leaves 6.0\" RMS of 10.0\" (all groups 8.3\" of 19.0\"), "
+    "29x (57x) the measurement noise; scaled to chi2 = 1 that misfit widens sigma to 2.4-6.3 um, so no parameter is "
+    "resolved to 1.5 um, the residual is not below half the data and the misfit note is raised. The kinematic "
+    "per-tooth model (combine='single') is no way out: it ignores load sharing, z up to 9.9. Passing needs a "
+    "nonlinear identification (Gauss-Newton on the equilibrium, solve_load).")
+
+
+@pytest.mark.xfail(strict=True, reason=NONLINEAR_REASON)
 def test_identification_recovers_the_injected_errors_within_their_uncertainty(measured):
     e, r = measured
     first = identify_errors(r, D, groups=["rod_length", "ring_profile"])
@@ -126,10 +135,39 @@ def measured_everything():
     return run(errors, VirtualRig(duration_s=1.0, seed=3))
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "MODEL.md sect. 9: the virtual rig records the elastic loaded drive at 20 N·m, in which 6 um errors open "
-    "contacts and the TE is not linear in the errors; the linear identification (tangent of the equilibrium) "
-    "is then biased beyond its stated sigma. Needs a nonlinear (Gauss-Newton on solve_load) identification."))
+def test_linear_identification_of_the_nonlinear_loaded_recording_is_calibrated_and_flags_its_misfit(measured):
+    """What the linear fit of the elastic loaded recording does guarantee (the xfail tests say what it cannot):
+    its uncertainties are honest, each estimate within 3 sigma of the truth (3 sigma: as below), and it says that
+    the model does not explain the data (the contacts that open at 20 N·m are outside a linear model)."""
+    e, r = measured
+    first = identify_errors(r, D, groups=["rod_length", "ring_profile"])
+    ident = identify_errors(r, D, groups=["rod_length", "ring_profile"], truth=_truth(first, e))
+    checked = [k for k, n in enumerate(ident.names) if n != "te_offset"]
+    z = (ident.estimate - ident.truth) / ident.sigma
+    assert np.all(np.abs(z[checked]) < 3.0), dict(zip(ident.names, np.round(z, 2)))
+    assert any("x the measurement noise" in n for n in ident.notes)  # the misfit is reported, not hidden
+    # the kinematic single-tooth model is the wrong model of a loaded rig: far outside its stated uncertainty
+    single = identify_errors(r, D, groups=["rod_length", "ring_profile"], combine="single")
+    single = identify_errors(r, D, groups=["rod_length", "ring_profile"], combine="single", truth=_truth(single, e))
+    zs = (single.estimate - single.truth) / single.sigma
+    assert np.abs(zs[:-1]).max() > 3.0
+
+
+def test_loaded_identification_removes_the_error_free_wind_up():
+    """The linearised loaded TE is ``offset + J p + c`` (offset: the error-free drive at the load torque). A
+    recording of the error-free loaded drive is all offset: identified as no error at all."""
+    e, r = run({}, VirtualRig(duration_s=0.5, seed=5, input_encoder=IDEAL, output_encoder=IDEAL))
+    ident = identify_errors(r, D, groups=["rod_length", "ring_profile"])
+    est, sig = ident.estimate[:-1], ident.sigma[:-1]
+    # left in, the error-free drive's mesh ripple (2.6" p-p here) is fitted as errors: measured -29 um on every
+    # rod-length pair, -12.7 um ring form, +24 um ring radial. Removed, every estimate is within its 1-sigma and
+    # below 1 um (measured <= 0.64 um, the uniform rod length that trades against the zero offset), a sixth
+    # of the 6 um errors the rig tests identify
+    assert np.all(np.abs(est) < sig), dict(zip(ident.names, np.round(est / sig, 2)))
+    assert np.abs(est).max() < 1e-3, dict(zip(ident.names, np.round(est * 1e3, 3)))
+
+
+@pytest.mark.xfail(strict=True, reason=NONLINEAR_REASON)
 def test_identification_of_all_groups_is_calibrated_on_a_drive_with_every_error(measured_everything):
     # The default estimates every group. The eccentricities act only at second order under load (unmodelled
     # by the linear fit) and the per-rod eccentricities and lengths overlap, yet every estimate stays within

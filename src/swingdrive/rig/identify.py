@@ -366,6 +366,10 @@ def identify_errors(analysis, design, *, groups=None, prior_mm: float = PRIOR_MM
             raise ConfigError(f"model={model!r}, combine={combine!r}: the influence coefficients are invalid almost everywhere")
         period = 2 * np.pi * analysis.period_revs
         J = np.stack([np.interp(theta, theta[ok], J[ok, k], period=period) for k in range(J.shape[1])], axis=1)
+    offset = np.zeros(n) if inf.offset is None else np.asarray(inf.offset, float)
+    if inf.offset is not None and not np.all(inf.valid):
+        ok = np.asarray(inf.valid, bool)
+        offset = np.interp(theta, theta[ok], offset[ok], period=2 * np.pi * analysis.period_revs)
     names, pgroups = list(inf.names), list(inf.groups)
     keep = [k for k, g in enumerate(pgroups) if groups is None or g in groups]
     J = J[:, keep]
@@ -373,7 +377,6 @@ def identify_errors(analysis, design, *, groups=None, prior_mm: float = PRIOR_MM
     base_groups = [pgroups[k] for k in keep] + ["offset"]
     J = np.concatenate([J, np.ones((n, 1))], axis=1)
     kmax = n // 2 - 1
-    yF = _real_fourier(y[:, None], kmax)[:, 0]
     JF = _real_fourier(J, kmax)
     # the measured average is the TE filtered by the resampling (RigAnalysis.resampling_response):
     # filter the model alike, and the block means of `factor` bins too
@@ -384,6 +387,14 @@ def identify_errors(analysis, design, *, groups=None, prior_mm: float = PRIOR_MM
     gain = analysis.resampling_response(orders_f) * block
     gain_rows = np.concatenate([gain[:1], gain[1:], gain[1:]])
     JF = JF * gain_rows[:, None]
+    # ``loaded``: the linearised model is ``offset + J p + c``, the offset the error-free drive's TE at the
+    # load torque (its wind-up and its mesh-stiffness ripple, ~2" on the paper's rig at 20 N·m). It is no
+    # error of this drive: take it, filtered as the measurement is, from the data before the fit (left in,
+    # its ripple on the mesh orders would be fitted as ring and rod errors)
+    if inf.offset is not None:
+        offset = offset - offset.mean()  # its mean trades against the zero offset c anyway
+        y = y - np.fft.irfft(np.fft.rfft(offset) * np.concatenate([gain, np.ones(n // 2 + 1 - gain.size)]), n=n)
+    yF = _real_fourier(y[:, None], kmax)[:, 0]
     # use only the orders where that (second-order) gain is accurate
     use = gain >= RESPONSE_LIMIT
     use_rows = np.concatenate([use[:1], use[1:], use[1:]])
