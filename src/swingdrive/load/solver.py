@@ -271,6 +271,12 @@ def _torque_rows(ts: ToothSet, rows, dtheta, internal: bool = False):
     arm = ts.arm[rows]
     sp = np.maximum(ts.gap[rows] - arm * dtheta[:, None], 0.0)
     n = 1.0 / ts.exponent
+    if internal and n > 1.0:
+        # one power, no division: q = (s/C)^(n-1) / C, so P = s q and dP/ds = n q (0 where s = 0, as n > 1)
+        c = ts.compliance[rows]
+        q = (sp / c) ** (n - 1.0) / c
+        ap = arm * sp * q
+        return ap.sum(-1), (arm * arm * n * q).sum(-1), np.abs(ap).sum(-1)
     if n == 1.0:
         p = sp / ts.compliance[rows]
         dp = np.where(sp > 0.0, 1.0 / ts.compliance[rows], 0.0)
@@ -388,7 +394,9 @@ def _warm_newton(ts: ToothSet, target, x0, step0):
     act = np.arange(tgt.size)
     for _ in range(MAX_ITER):
         xa = x[act]
-        f, k, f_abs = _torque_rows(ts, rows[act], xa, internal=True)
+        # while every pair is active and there is one torque per row, the rows are all of ts: views, no gather
+        r_act = slice(None) if (n_t == 1 and act.size == tgt.size) else rows[act]
+        f, k, f_abs = _torque_rows(ts, r_act, xa, internal=True)
         res = f - tgt[act]
         conv = np.abs(res) <= TOL_REL * np.maximum(np.abs(tgt[act]), f_abs) + 1e-14
         la = np.where(res > 0, xa, lo[act])
