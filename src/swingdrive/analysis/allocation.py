@@ -64,17 +64,17 @@ from scipy import optimize, stats
 
 from swingdrive.analysis.defaults import DEFAULT_OPT_SAMPLES, DEFAULT_VERIFY_SAMPLES
 from swingdrive.analysis.tolerance import (
+    DEFAULT_CONFIDENCE,
     DEFAULT_STEP_DEG,
     MC_COMBINES,
-    DEFAULT_CONFIDENCE,
     ToleranceSpec,
     _check_samples,
     _check_seed,
     _choice,
+    _wilson,
     draw_assemblies,
     linear_te,
     monte_carlo,
-    _wilson,
     tolerances_from_table,
 )
 from swingdrive.config import require_number
