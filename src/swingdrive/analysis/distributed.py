@@ -25,9 +25,33 @@ from __future__ import annotations
 import itertools
 import os
 from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
+import re
 from contextlib import contextmanager
 
 from swingdrive.exceptions import ConfigError
+
+
+_ADDRESS = re.compile(r"^(?:(?:tcp|tls|ws|wss|ucx)://)?(?:[A-Za-z0-9._-]+|\[[0-9A-Fa-f:]+\]):(\d{1,5})/?$")
+LOCAL_SCHEDULER = "local"  # start a LocalCluster in this process (one worker per core) instead of connecting
+
+
+def check_scheduler(scheduler):
+    """``scheduler`` if it is ``None``, a client, ``"local"`` or a well-formed ``[tcp://]host:port``.
+
+    Checked before any work, so that a mistyped address fails at once instead of after the
+    connection timeout: :class:`ConfigError` names the value and the expected form.
+    """
+    if scheduler is None or not isinstance(scheduler, str):
+        return scheduler
+    text = scheduler.strip()
+    if text == LOCAL_SCHEDULER:
+        return text
+    m = _ADDRESS.match(text)
+    if not m or not 1 <= int(m.group(1)) <= 65535:
+        shown = scheduler if len(scheduler) <= 60 else scheduler[:57] + "..."
+        raise ConfigError(f"scheduler={shown!r}: must be a dask.distributed address [tcp://]host:port "
+                          f"(e.g. tcp://10.0.0.5:8786) or 'local' to start a local cluster here")
+    return text
 
 
 def _client_for(scheduler):
@@ -38,9 +62,23 @@ def _client_for(scheduler):
         return scheduler, False
     if not isinstance(scheduler, str) or not scheduler.strip():
         raise ConfigError(f"scheduler={scheduler!r}: must be a dask.distributed address like tcp://host:8786")
+    scheduler = check_scheduler(scheduler)
+    if scheduler == LOCAL_SCHEDULER:
+        from distributed import LocalCluster
+
+        cluster = LocalCluster(processes=False, dashboard_address=None)
+        client = Client(cluster, set_as_default=False)
+        _orig_close = client.close
+
+        def close(*a, **k):  # the cluster is ours too
+            _orig_close(*a, **k)
+            cluster.close()
+
+        client.close = close
+        return client, True
     try:
         return Client(scheduler, timeout="10s", set_as_default=False), True
-    except (OSError, TimeoutError) as exc:
+    except Exception as exc:  # noqa: BLE001 (OSError, TimeoutError or dask's own CommClosedError)
         raise ConfigError(f"scheduler={scheduler!r}: cannot connect to a dask.distributed scheduler ({exc})") from None
 
 

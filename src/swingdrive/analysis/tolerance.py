@@ -1220,6 +1220,9 @@ def monte_carlo(design, tolerances: ToleranceSpec | dict | None = None, *, sampl
         raise ConfigError(f"callback={callback!r}: must be callable as callback(done, total)")
     if store_limit is not None:
         store_limit = _check_samples(store_limit, "store_limit")
+    from swingdrive.analysis.distributed import check_scheduler
+
+    scheduler = check_scheduler(scheduler)  # a malformed address fails now, not after the connection timeout
     spec = tolerances if isinstance(tolerances, ToleranceSpec) else tolerances_from_table(tolerances, design)
     phi, full_rev = _grid(design, wg_angle, step_deg)
     if model == "exact":
@@ -1355,6 +1358,10 @@ def _progress_bar(total, enabled, desc):
 
 def _monte_carlo_direct(design, spec, samples, seed, model, combine, wg_angle, step_deg, orders, progress,
                         callback=None):
+    phi, full_rev = _grid(design, wg_angle, step_deg)
+    if orders is None:
+        orders = default_orders(design) if full_rev else ()
+    orders = _check_orders(orders, phi.size)  # the same rule as the fast path, before any work
     scale = spec.scale()
     z = draw_assemblies(spec, seed, 0, samples) * scale
     rows = []
@@ -1365,7 +1372,6 @@ def _monte_carlo_direct(design, spec, samples, seed, model, combine, wg_angle, s
             bar.update(1)
             if callback is not None:
                 callback(i + 1, samples)
-    orders = tuple(orders) if orders is not None else (default_orders(design) if wg_angle is None else ())
     get = lambda k: np.array([r[k] for r in rows])  # noqa: E731
     jam = get("jam").astype(bool) if combine == "rigid" else None
     return ToleranceResult(model, combine, samples, seed, orders, get("peak_to_peak"), get("max_abs"), get("rms"),

@@ -49,29 +49,101 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
+    from swingdrive.cli.guard import check_args, option_names
+    from swingdrive.io.safe_write import describe_os_error
+
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
         parser.print_help()
         return 2
+    fresh = []  # outputs this run creates: removed again if a write fails half-way
+    stdout = sys.stdout
+    watched = sys.stdout = _WatchedStream(stdout)
     try:
-        return int(args.func(args) or 0)
+        fresh = check_args(args, argv)  # every output checked before any work (guard.py)
+        code = int(args.func(args) or 0)
+        sys.stdout.flush()  # a full disk behind `> file` is reported here, not at interpreter exit
+        return code
     except SwingdriveError as exc:
-        print(f"swingdrive: error: {exc}", file=sys.stderr)
+        print(f"swingdrive: error: {option_names(str(exc), argv)}", file=sys.stderr)
         return exc.exit_code
-    except (FileNotFoundError, IsADirectoryError, NotADirectoryError, PermissionError) as exc:
-        where = f"{exc.filename}: {exc.strerror}" if exc.filename is not None and exc.strerror else str(exc)
-        print(f"swingdrive: error: {where}", file=sys.stderr)
-        return 2
     except BrokenPipeError:  # e.g. `swingdrive ... | head`: the reader has gone, which is not an error of ours
         try:
             sys.stdout = open(os.devnull, "w")  # noqa: SIM115 (keep the interpreter from failing at exit)
         except OSError:
             pass
         return 141
+    except OSError as exc:  # a read or write the system refused: one line naming the path and the reason
+        _remove_partial(fresh)
+        print(f"swingdrive: error: {describe_os_error(exc, _failed_output(exc, args, watched))}", file=sys.stderr)
+        return 2
+    except RecursionError:  # a pathologically nested input the readers did not catch
+        print("swingdrive: error: the input is nested too deeply to read", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
+        _remove_partial(fresh)
         print("swingdrive: interrupted", file=sys.stderr)
         return 130
+    finally:
+        if sys.stdout is watched:
+            sys.stdout = stdout if not watched.failed else sys.stdout
+        if watched.failed:
+            _silence_stdout()
+
+
+class _WatchedStream:
+    """stdout, remembering whether a write to it failed (a path-less OSError is then stdout's)."""
+
+    def __init__(self, stream):
+        self._stream, self.failed = stream, False
+
+    def write(self, text):
+        try:
+            return self._stream.write(text)
+        except OSError:
+            self.failed = True
+            raise
+
+    def flush(self):
+        try:
+            return self._stream.flush()
+        except OSError:
+            self.failed = True
+            raise
+
+    def __getattr__(self, name):
+        return getattr(self._stream, name)
+
+
+def _remove_partial(paths) -> None:
+    """Delete the regular files this run created before a failure (never a file that existed before)."""
+    for p in paths:
+        try:
+            if p.is_file():
+                p.unlink()
+        except OSError:
+            pass
+
+
+def _failed_output(exc, args, watched) -> str:
+    """What a path-less OSError was writing: standard output if a write to it failed, else the outputs."""
+    if exc.filename is not None:
+        return ""
+    if watched.failed:
+        return "standard output"
+    from swingdrive.cli.guard import outputs_of
+
+    outs = [f"{opt}={text}" for opt, text, _ in outputs_of(args)]
+    return " or ".join(outs) if outs else "a file"
+
+
+def _silence_stdout() -> None:
+    """Point stdout at /dev/null so that the interpreter's final flush does not fail a second time."""
+    try:
+        sys.stdout = open(os.devnull, "w")  # noqa: SIM115
+    except OSError:
+        pass
 
 
 if __name__ == "__main__":
