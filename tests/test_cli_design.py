@@ -107,7 +107,7 @@ def test_user_mistakes_exit_nonzero_with_one_line(capsys, tmp_path, monkeypatch,
     "toml, message",
     [
         ("[design]\nrod_lenght = 12\n", "unknown key 'rod_lenght'"),
-        ("[design]\nroller_radius = 21.0\n", "roller_radius=21 mm: the roller would not fit"),
+        ("[design]\nroller_radius = 21.0\n", "roller_radius=21 mm, base_radius=40 mm, distribution_radius=48 mm, rod_length=12 mm: the roller would not fit"),
         ("[design\n", "not valid TOML"),
         ("[desgn]\n", "unknown key 'desgn'"),
     ],
@@ -134,7 +134,7 @@ def test_profile_writes_each_format(capsys, tmp_path):
 
 def test_profile_unwritable_path(capsys, tmp_path):
     code, out, err = run(capsys, "profile", "--out", str(tmp_path / "nodir" / "p.dxf"))
-    assert code == 2 and "cannot write the file" in err and len(err.strip().splitlines()) == 1
+    assert code == 2 and "nodir' does not exist" in err and len(err.strip().splitlines()) == 1  # refused before any work
 
 
 def test_draw_png_and_svg(capsys, tmp_path):

@@ -43,7 +43,7 @@ def test_te_default_covers_one_ring_revolution_and_writes_files(capsys, tmp_path
     (["te", "--model", "exakt"], "invalid choice: 'exakt'"),
     (["te", "--wg-angle", "1,x"], "--wg-angle='1,x': must be comma-separated numbers in degrees"),
     (["te", "--combine", "single", "--tooth", "10"], "tooth=10: must be an integer in [0, 9]"),
-    (["te", "--step-deg", "0"], "step_deg=0.0: must be a positive number of degrees"),
+    (["te", "--step-deg", "0"], "--step-deg=0.0: must be a positive number of degrees"),  # the option typed, not the argument
     (["te", "nosuch.toml"], "config='nosuch.toml': no such file"),
     (["te", "--csv", "/nonexistent/dir/x.csv"], "the folder '/nonexistent/dir' does not exist"),
 ])

@@ -86,8 +86,10 @@ RULES = [
     (dict(motion_law="sinus"), r"motion_law='sinus': unknown, choose one of harmonic, cycloidal, quintic"),
     (dict(ring_rotation="left"), r"ring_rotation='left': choose one of same, opposite"),
     # the roller fits: r0 + r strictly inside (|rc - l|, rc + l) = (36, 60) mm
-    (dict(roller_radius=21.0), r"roller_radius=21 mm: the roller would not fit, r0 \+ r = 61 mm must lie in .* = \(36, 60\) mm"),
-    (dict(base_radius=30.0), r"roller_radius=6 mm: the roller would not fit, r0 \+ r = 36 mm must lie in"),
+    # the message names every parameter of the rule, first the one whose paper value would satisfy it
+    (dict(roller_radius=21.0), r"roller_radius=21 mm, base_radius=40 mm, distribution_radius=48 mm, rod_length=12 mm: "
+                               r"the roller would not fit, r0 \+ r = 61 mm must lie in .* = \(36, 60\) mm"),
+    (dict(base_radius=30.0), r"base_radius=30 mm, roller_radius=6 mm, .*: the roller would not fit, r0 \+ r = 36 mm must lie in"),
     # the swing stays below pi: beta0 + 2A < 180 deg (beta0 = 73.25 deg)
     (dict(swing_coefficient=1.0), r"swing_coefficient=1 rad: the swing must stay below pi, beta0 \+ 2A = 187\.84 deg >= 180 deg"),
 ]
@@ -103,11 +105,12 @@ def test_each_rule_has_its_message(overrides, message):
 CLEARANCE_RULES = [
     (
         dict(ring_teeth=24, distribution_radius=46.0, rod_length=39.0, roller_radius=14.0, swing_coefficient=0.51, base_radius=34.0),
-        r"roller_radius=14 mm: neighbouring rollers collide, their centres come within 12\.649 mm < 2 r = 28 mm",
+        r"ring_teeth=24, .*roller_radius=14 mm.*: neighbouring rollers collide, their centres come within 12\.649 mm "
+        r"< 2 roller_radius = 28 mm",
     ),
     (
         dict(ring_teeth=9, distribution_radius=45.0, rod_length=26.0, roller_radius=14.0, swing_coefficient=0.56, base_radius=24.0),
-        r"roller_radius=14 mm: a roller hits the neighbouring swing rod, clearance -0\.95\d mm <= 0",
+        r"roller_radius=14 mm, ring_teeth=9, .*: a roller hits the neighbouring swing rod, clearance -0\.95\d mm <= 0",
     ),
     (
         dict(ring_teeth=22, distribution_radius=35.0, rod_length=39.0, roller_radius=6.0, swing_coefficient=0.09, base_radius=42.0),
@@ -154,7 +157,7 @@ def test_undercut_is_reported_not_raised():
 # --- properties over many designs --------------------------------------------------------------
 
 
-MESSAGE = re.compile(r"^[a-z_]+=\S+ ?(mm|rad)?: ")  # every DesignError names parameter=value first
+MESSAGE = re.compile(r"^[a-z_]+=\S+ ?(mm|rad)?(, [a-z_]+=\S+ ?(mm|rad)?)*: ")  # every DesignError names parameter=value first (all the rule involves)
 
 
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])

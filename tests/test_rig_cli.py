@@ -98,7 +98,7 @@ def test_identify_json_and_text(files, capsys):
     (["rig", "analyze", "{missing}"], "no such file", 3),
     (["rig", "analyze", "{bad}"], "says CSV, but the file holds binary data", 3),
     (["rig", "simulate", "--orders", "12:x", "--out", "{out}"], "--orders='12:x': each item must be ORDER:AMPLITUDE_ARCSEC[:PHASE_DEG]", 2),
-    (["rig", "simulate", "--orders", "12:40", "--out", "{out}", "--speed-rpm", "0"], "speed_rpm=0: the rig must turn", 2),
+    (["rig", "simulate", "--orders", "12:40", "--out", "{out}", "--speed-rpm", "0"], "--speed-rpm=0: the rig must turn", 2),  # the option typed
     (["rig", "simulate", "--orders", "12:40", "--out", "{noext}"], "cannot tell the format from the name", 2),
     (["rig", "identify", "{rec}", "--config", "{cfg}", "--groups", "ring"], "groups: unknown error group 'ring'", 2),
 ])

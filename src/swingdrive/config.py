@@ -22,9 +22,11 @@ else:  # pragma: no cover
     import tomli as tomllib
 
 from swingdrive.design import Design
-from swingdrive.exceptions import ConfigError
+from swingdrive.exceptions import ConfigError, shown
 
 SECTIONS = ("design", "errors", "tolerances", "rig")
+MAX_CONFIG_BYTES = 10 * 2**20  # [bytes] a config is a few kB; a larger file is a data file given by mistake
+MAX_NESTING = 32  # deepest array/table nesting read; the deepest real config nests ~3
 
 
 def check_keys(table: dict, allowed, where: str) -> None:
@@ -91,26 +93,48 @@ def load_config(path: str | Path | None, *, validate: bool = True) -> Config:
     if path is None:
         return parse_config({})
     path = Path(path)
-    if path.is_dir():
-        raise ConfigError(f"config={str(path)!r}: is a directory, expected a TOML file")
-    if not path.is_file():
-        raise ConfigError(f"config={str(path)!r}: no such file")
     try:
+        if path.is_dir():
+            raise ConfigError(f"config={shown(str(path))}: is a directory, expected a TOML file")
+        if not path.exists():
+            raise ConfigError(f"config={shown(str(path))}: no such file")
+        if not path.is_file():
+            raise ConfigError(f"config={shown(str(path))}: not a regular file (a device, pipe or socket); give a TOML file")
+        if path.stat().st_size > MAX_CONFIG_BYTES:
+            raise ConfigError(f"config={shown(str(path))}: {path.stat().st_size} bytes, larger than the "
+                              f"{MAX_CONFIG_BYTES // 2**20} MiB a config may have (a data file given as the config?)")
         raw = path.read_bytes()
     except OSError as exc:
-        raise ConfigError(f"config={str(path)!r}: cannot be read ({exc.strerror or exc})") from None
+        raise ConfigError(f"config={shown(str(path))}: cannot be read ({exc.strerror or exc})") from None
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError:
         raise ConfigError(f"config={str(path)!r}: not a TOML text file (it is not UTF-8 text; binary data?)") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"config={str(path)!r}: not valid TOML ({exc})") from None
+    data = _toml(text, f"config={shown(str(path))}")
     cfg = parse_config(data, path)
     if validate:
         validate_config(cfg)
     return cfg
+
+
+def _toml(text: str, where: str) -> dict:
+    """``tomllib.loads`` with every failure a :class:`ConfigError` (a 500-deep array overflows the
+    parser's recursion: it is refused, as is any nesting deeper than :data:`MAX_NESTING`)."""
+    depth, deepest = 0, 0
+    for ch in text:  # brackets inside strings count too: an upper bound is all that is needed
+        if ch in "[{":
+            depth += 1
+            deepest = max(deepest, depth)
+        elif ch in "]}":
+            depth = max(depth - 1, 0)
+    if deepest > MAX_NESTING:
+        raise ConfigError(f"{where}: arrays or tables nested {deepest} deep; a config needs at most {MAX_NESTING}")
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{where}: not valid TOML ({exc})") from None
+    except RecursionError:
+        raise ConfigError(f"{where}: nested too deeply to read") from None
 
 
 def validate_config(cfg: Config) -> Config:
@@ -140,11 +164,7 @@ def validate_config(cfg: Config) -> Config:
 
 def loads_config(text: str) -> Config:
     """Parse a TOML string (used by the web app and tests)."""
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"config: not valid TOML ({exc})") from None
-    return parse_config(data)
+    return parse_config(_toml(text, "config"))
 
 
 def as_table(value: Any, where: str) -> dict:

@@ -19,19 +19,25 @@ from dataclasses import dataclass, fields, asdict
 
 import numpy as np
 
-from swingdrive.exceptions import DesignError
+from swingdrive.exceptions import DesignError, shown
 from swingdrive.motion import MOTION_LAWS
 
 RING_ROTATIONS = ("same", "opposite")
 
 
+MAX_TEETH = 1000  # largest tooth count: the models' work grows with teeth x grid points; real drives have < 200
+
+
 def _require_int(name, value, minimum, rule):
-    """An integer tooth count ``>= minimum`` (an integral float such as ``12.0`` is accepted)."""
+    """An integer tooth count in ``[minimum, MAX_TEETH]`` (an integral float such as ``12.0`` is accepted)."""
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise DesignError(f"{name}={value!r}: must be an integer tooth count")
+        raise DesignError(f"{name}={shown(value)}: must be an integer tooth count")
     if not isinstance(value, numbers.Integral):
         if not (math.isfinite(float(value)) and float(value).is_integer()):
             raise DesignError(f"{name}={value!r}: must be an integer tooth count")
+    if value > MAX_TEETH:
+        raise DesignError(f"{name}={value if isinstance(value, numbers.Integral) else format(value, 'g')}: at most {MAX_TEETH} teeth (a bound that keeps the models' memory and "
+                          f"time finite; real movable teeth drives have fewer than 200)")
     value = int(value)
     if value < minimum:
         raise DesignError(f"{name}={value}: {rule}")
@@ -45,6 +51,44 @@ def _require_positive(name, value, unit):
     if not math.isfinite(value) or value <= 0.0:
         raise DesignError(f"{name}={value:g} {unit}: must be a positive finite number")
     return value
+
+
+def _culprits(design, names, rule_holds) -> list:
+    """``names`` ordered so that those whose paper value alone would satisfy the rule come first.
+
+    A rule (the roller fits, rollers clear each other) involves several parameters; the message
+    names all of them, the one the user most likely changed first (the web page marks that field).
+    """
+    first = []
+    for name in names:
+        trial = dict(design.__dict__)
+        trial[name] = getattr(PAPER_DEFAULTS, name)
+        try:
+            ok = bool(rule_holds(_Trial(trial)))
+        except (ArithmeticError, ValueError):
+            ok = False
+        if ok:
+            first.append(name)
+    return first + [n for n in names if n not in first]
+
+
+class _Trial:
+    def __init__(self, values):
+        self.__dict__.update(values)
+
+    def __getattr__(self, name):  # derived quantities a rule needs
+        if name == "movable_teeth":
+            return self.ring_teeth - (1 if self.ring_rotation == "same" else -1) * self.waves
+        raise AttributeError(name)
+
+
+def _named(design, names, unit) -> str:
+    """``base_radius=1e+06 mm, roller_radius=6 mm, ...``: every parameter a rule involves, with its value."""
+    def one(n):
+        v = getattr(design, n)
+        return f"{n}={v:g}{' ' + unit if unit and not isinstance(v, int) else ''}"
+
+    return ", ".join(one(n) for n in names)
 
 
 @dataclass(frozen=True)
@@ -108,9 +152,12 @@ class Design:
         rc, l, r0, r = self.distribution_radius, self.rod_length, self.base_radius, self.roller_radius
         lo, hi = abs(rc - l), rc + l
         if not lo < r0 + r < hi:
+            names = _culprits(self, ("base_radius", "roller_radius", "distribution_radius", "rod_length"),
+                              lambda d: abs(d.distribution_radius - d.rod_length) < d.base_radius + d.roller_radius
+                              < d.distribution_radius + d.rod_length)
             raise DesignError(
-                f"roller_radius={r:g} mm: the roller would not fit, r0 + r = {r0 + r:g} mm must lie in "
-                f"(|rc - l|, rc + l) = ({lo:g}, {hi:g}) mm"
+                f"{_named(self, names, 'mm')}: the roller would not fit, r0 + r = {r0 + r:g} mm "
+                f"must lie in (|rc - l|, rc + l) = ({lo:g}, {hi:g}) mm (rc = distribution_radius, l = rod_length)"
             )
         beta_max = self.beta0 + 2.0 * self.swing_coefficient
         if beta_max >= math.pi:
@@ -174,6 +221,21 @@ class Design:
 
 
 PAPER_DESIGN = None  # set below: the paper's example, built once and validated
+
+
+class _PaperDefaults:
+    """The paper's values (Wei 2020, sect. 5), read off the dataclass defaults without validating."""
+
+    def __getattr__(self, name):
+        import dataclasses
+
+        for f in dataclasses.fields(Design):
+            if f.name == name:
+                return f.default
+        raise AttributeError(name)
+
+
+PAPER_DEFAULTS = _PaperDefaults()
 
 
 def _paper_design() -> Design:

@@ -8,7 +8,8 @@ is cut (:func:`shown`, :func:`cut_message`): a 1 MB string typed by mistake neve
 
 import re as _re
 
-SHOWN_CHARS = 60  # characters of a value echoed in a message: enough to recognise it, never a whole file
+SHOWN_CHARS = 200  # characters of a value echoed in a message: a long file path whole, never a whole file
+LONG_MESSAGE = 1000  # a message longer than this holds a pasted value: its long quoted runs are cut
 MESSAGE_CHARS = 2000  # longest message kept whole; beyond, the middle is cut
 
 
@@ -29,7 +30,7 @@ _LONG_QUOTED = _re.compile(r"'[^'\n]{%d,}'|\"[^\"\n]{%d,}\"" % (SHOWN_CHARS + 20
 def cut_message(message: str) -> str:
     """``message`` with every long quoted value cut to :data:`SHOWN_CHARS` characters, and the
     whole kept below :data:`MESSAGE_CHARS` (the middle is cut)."""
-    if len(message) <= SHOWN_CHARS + 20:
+    if len(message) <= LONG_MESSAGE:
         return message
     out = _LONG_QUOTED.sub(lambda m: f"{m.group(0)[:SHOWN_CHARS]}... ({len(m.group(0)) - 2} characters)", message)
     if len(out) > MESSAGE_CHARS:

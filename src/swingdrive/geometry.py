@@ -337,18 +337,24 @@ def check_clearances(design, samples: int = 720) -> None:
     if zb > 1:
         gap = np.linalg.norm(o1[:, 0] - o1[:, 1], axis=-1)
         if gap.min() <= 2.0 * r:
+            from swingdrive.design import _culprits, _named
+
+            names = _culprits(design, ("ring_teeth", "waves", "distribution_radius", "roller_radius"),
+                              lambda d: 2.0 * d.distribution_radius * math.sin(math.pi / max(d.movable_teeth, 1))
+                              > 2.0 * d.roller_radius)  # order only: pivot spacing against a roller diameter
             raise DesignError(
-                f"roller_radius={r:g} mm: neighbouring rollers collide, their centres come within "
-                f"{gap.min():.3f} mm < 2 r = {2 * r:g} mm (fewer movable_teeth, a larger distribution_radius "
-                f"or a smaller roller)"
+                f"{_named(design, names, 'mm')}: neighbouring rollers collide, their centres come within "
+                f"{gap.min():.3f} mm < 2 roller_radius = {2 * r:g} mm (fewer movable_teeth = ring_teeth - waves "
+                f"= {zb}, a larger distribution_radius or a smaller roller_radius)"
             )
         d01 = _segment_distance(o1[:, 1], o2[None, 0], o1[:, 0])
         d10 = _segment_distance(o1[:, 0], o2[None, 1], o1[:, 1])
         dmin = min(d01.min(), d10.min())
         if dmin <= r:
             raise DesignError(
-                f"roller_radius={r:g} mm: a roller hits the neighbouring swing rod, clearance "
-                f"{dmin - r:.3f} mm <= 0"
+                f"roller_radius={r:g} mm, ring_teeth={design.ring_teeth}, waves={zh}, distribution_radius={rc:g} mm: "
+                f"a roller hits the neighbouring swing rod, clearance {dmin - r:.3f} mm <= 0 (fewer movable_teeth "
+                f"= {zb}, a larger distribution_radius or a smaller roller_radius)"
             )
         if np.any(_segments_intersect(o2[None, 0], o1[:, 0], o2[None, 1], o1[:, 1])):
             raise DesignError(

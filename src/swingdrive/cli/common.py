@@ -121,7 +121,16 @@ def positive_float(text: str, name: str, unit: str = "") -> float:
     return value
 
 
+JSON_INFINITY = {1: "inf", -1: "-inf"}  # JSON has no infinity: an infinite number is the string "inf" / "-inf"
+
+
 def to_jsonable(obj):
+    """``obj`` as plain JSON types, the one convention of every ``--json`` output and web response.
+
+    NumPy arrays and scalars become lists and numbers. JSON has no NaN nor infinity, so (docs/json.md):
+    an infinite value becomes the string ``"inf"`` or ``"-inf"`` (e.g. a radius of curvature on a
+    straight flank), a NaN (an undefined value, e.g. a TE where no tooth drives) becomes ``null``.
+    """
     if isinstance(obj, dict):
         return {k: to_jsonable(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
@@ -130,6 +139,8 @@ def to_jsonable(obj):
         return to_jsonable(obj.tolist())
     if isinstance(obj, (np.floating, float)):
         v = float(obj)
+        if math.isinf(v):
+            return JSON_INFINITY[1 if v > 0 else -1]
         return v if math.isfinite(v) else None
     if isinstance(obj, (np.integer,)):
         return int(obj)

@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from swingdrive.config import as_table, check_keys, harmonic_entries, require_number
-from swingdrive.exceptions import ConfigError
+from swingdrive.exceptions import ConfigError, shown
 
 ERROR_KEYS = ("wg_eccentricity", "wg_profile", "rod_eccentricity", "rod_length", "ring_eccentricity", "ring_profile")
 ECC_KEYS = ("magnitude", "phase_deg")
@@ -243,25 +243,56 @@ def _wg_profile(value, where: str, base_dir: Path | None) -> WGProfileError:
     return WGProfileError(const, tuple(harmonics), ta, tv)
 
 
+MAX_TABLE_BYTES = 64 * 2**20  # [bytes] a measured profile of 1e6 points is ~30 MB of CSV
+MAX_TABLE_ROWS = 1_000_000  # points of a measured profile: far beyond any CMM scan of one part
+
+
 def read_profile_table(path_text, where: str, base_dir: Path | None):
-    """Measured WG profile: CSV with columns body angle [deg], normal deviation [mm] (header optional)."""
-    if not isinstance(path_text, str):
-        raise ConfigError(f"{where}={path_text!r}: must be a path to a CSV file")
+    """Measured WG profile: CSV with columns body angle [deg], normal deviation [mm] (header optional).
+
+    A message names the file and a line number, never the file's content (the file may be anything
+    a user typed by mistake).
+    """
+    if not isinstance(path_text, str) or not path_text.strip() or "\x00" in path_text:
+        raise ConfigError(f"{where}={shown(path_text)}: must be a path to a CSV file")
     path = Path(path_text)
     if not path.is_absolute() and base_dir is not None:
         path = base_dir / path
-    if not path.is_file():
-        raise ConfigError(f"{where}={path_text!r}: no such file")
     try:
-        data = np.genfromtxt(path, delimiter=",", comments="#", dtype=float)
-    except ValueError as exc:
-        raise ConfigError(f"{where}={path_text!r}: not a two-column CSV of numbers ({exc})") from None
-    if data.ndim == 2 and np.all(np.isnan(data[0])):
-        data = data[1:]
-    if data.ndim != 2 or data.shape[1] != 2 or data.shape[0] < 4:
-        raise ConfigError(f"{where}={path_text!r}: expected at least 4 rows of 'angle_deg, deviation_mm'")
+        if not path.is_file():
+            raise ConfigError(f"{where}={shown(path_text)}: {'no such file' if not path.exists() else 'not a regular file'}")
+        if path.stat().st_size > MAX_TABLE_BYTES:
+            raise ConfigError(f"{where}={shown(path_text)}: larger than the {MAX_TABLE_BYTES // 2**20} MiB a profile table may have")
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise ConfigError(f"{where}={shown(path_text)}: cannot be read ({exc.strerror or exc})") from None
+    try:
+        text = raw.decode("utf-8-sig")
+    except UnicodeDecodeError:
+        raise ConfigError(f"{where}={shown(path_text)}: not a CSV text file (not UTF-8 text)") from None
+    rows, header_seen = [], False
+    for n, line in enumerate(text.splitlines(), start=1):
+        line = line.split("#", 1)[0].strip()
+        if not line:
+            continue
+        cells = [c.strip() for c in line.split(",")]
+        try:
+            if len(cells) != 2:
+                raise ValueError
+            rows.append((float(cells[0]), float(cells[1])))
+        except ValueError:
+            if not rows and not header_seen:  # one header line before the numbers
+                header_seen = True
+                continue
+            raise ConfigError(f"{where}={shown(path_text)}: line {n} is not two numbers 'angle_deg, deviation_mm' "
+                              f"({len(cells)} fields)") from None
+        if len(rows) > MAX_TABLE_ROWS:
+            raise ConfigError(f"{where}={shown(path_text)}: more than {MAX_TABLE_ROWS} rows")
+    data = np.array(rows, dtype=float).reshape(-1, 2)
+    if data.shape[0] < 4:
+        raise ConfigError(f"{where}={shown(path_text)}: expected at least 4 rows of 'angle_deg, deviation_mm'")
     if not np.all(np.isfinite(data)):
-        raise ConfigError(f"{where}={path_text!r}: contains NaN or non-numeric values")
+        raise ConfigError(f"{where}={shown(path_text)}: contains NaN or infinite values")
     ang = np.mod(np.radians(data[:, 0]), 2 * np.pi)
     order = np.argsort(ang)
     return ang[order], data[order, 1]

@@ -39,10 +39,11 @@ from fastapi.staticfiles import StaticFiles
 
 from swingdrive import __version__
 from swingdrive.cli.common import to_jsonable
-from swingdrive.config import parse_config
+from swingdrive.config import SECTIONS, parse_config
 from swingdrive.design import Design
-from swingdrive.exceptions import ConfigError, SwingdriveError
+from swingdrive.exceptions import ConfigError, SwingdriveError, cut_message, shown
 from swingdrive.report import data as D
+from swingdrive.web.validate import REQUEST_KEYS, check_body, install, resolve_tables, safe_filename, scrub, store_table
 
 STATIC = Path(__file__).with_name("static")
 DRAWING_FRAMES = 180  # frames of the animation over one WG revolution: 2 deg steps, smooth at 30 fps
@@ -62,12 +63,14 @@ _NUMBER = re.compile(r"^[+-]?(\d+(\.\d*)?|\.\d+)([eE][+-]?\d+)?$")
 _INT = re.compile(r"^[+-]?\d+$")
 
 
-def coerce(value):
+def coerce(value, depth: int = 0):
     """Form values to TOML-like values: numeric text becomes a number, the rest is left to the library."""
+    if depth > 64:  # check_body refuses deeper bodies first; this only bounds the recursion
+        raise ConfigError("request: nested too deeply")
     if isinstance(value, dict):
-        return {k: coerce(v) for k, v in value.items()}
+        return {k: coerce(v, depth + 1) for k, v in value.items()}
     if isinstance(value, list):
-        return [coerce(v) for v in value]
+        return [coerce(v, depth + 1) for v in value]
     if isinstance(value, str):
         text = value.strip()
         if _INT.match(text):
@@ -106,28 +109,30 @@ def user_error(message: str, field: str | None = None, status: int = 422) -> JSO
     return JSONResponse({"field": field if field is not None else field_of(message), "message": message}, status_code=status)
 
 
-def _table(body: dict, name: str) -> dict:
-    value = body.get(name) or {}
-    if not isinstance(value, dict):
-        raise ConfigError(f"[{name}]: must be a table (a JSON object), got {type(value).__name__}")
-    return coerce(value)
+def _config_of(body, tables: dict | None = None, folder: Path | None = None, extra=REQUEST_KEYS) -> "object":
+    """A validated :class:`~swingdrive.config.Config` from a request body ``{design, errors, tolerances, ...}``.
 
-
-def config_of(body) -> "object":
-    """A validated :class:`~swingdrive.config.Config` from a request body ``{design, errors, tolerances}``."""
-    if not isinstance(body, dict):
-        raise ConfigError("request: the body must be a JSON object with design, errors, tolerances, options")
-    data = {}
-    for name in ("design", "errors", "tolerances"):
-        if name in body:
-            data[name] = _table(body, name)
-    return parse_config(data)
+    The body is checked by :func:`swingdrive.web.validate.check_body` (known keys, sections are
+    objects); a WG profile table must be an upload of this app (``tables``, in ``folder``), never a
+    path (:func:`~swingdrive.web.validate.resolve_tables`).
+    """
+    body = check_body(body, SECTIONS, extra)
+    data = {name: coerce(body[name]) for name in SECTIONS if body.get(name) is not None}
+    names = {}
+    if "errors" in data:
+        data["errors"], names = resolve_tables(data["errors"], tables if tables is not None else {}, folder or Path("."))
+    try:
+        return parse_config(data)
+    except SwingdriveError as exc:
+        raise type(exc)(scrub(str(exc), names)) from None
 
 
 def options_of(body) -> dict:
-    opts = body.get("options") or {} if isinstance(body, dict) else {}
+    opts = body.get("options") if isinstance(body, dict) else None
+    if opts is None:
+        return {}
     if not isinstance(opts, dict):
-        raise ConfigError("options: must be a JSON object")
+        raise ConfigError(f"[options]: must be a table (a JSON object), got {type(opts).__name__}")
     return coerce(opts)
 
 
@@ -280,6 +285,10 @@ def create_app(workdir: str | Path | None = None) -> FastAPI:
     work.mkdir(parents=True, exist_ok=True)
     jobs: dict[str, StudyJob] = {}
     recordings: dict[str, Path] = {}
+    tables: dict[str, Path] = {}  # uploaded WG profile tables, by id (validate.resolve_tables)
+
+    def config_of(body, extra=REQUEST_KEYS):  # noqa: F811 (the module's, with this app's uploads)
+        return _config_of(body, tables, work, extra)
 
     @asynccontextmanager
     async def lifespan(app):
@@ -293,10 +302,13 @@ def create_app(workdir: str | Path | None = None) -> FastAPI:
     app.state.jobs = jobs
     app.state.recordings = recordings
     app.state.workdir = work
+    app.state.tables = tables
+    install(app, user_error)  # every failure answers {"field", "message"}; body size limits
 
     @app.exception_handler(SwingdriveError)
-    async def _user_mistake(request, exc):
-        return user_error(str(exc))
+    async def _user_mistake(request, exc):  # never a server path in a message: the upload's id or name instead
+        names = {str(p): tid for tid, p in tables.items()} | {str(p): p.name for p in recordings.values()}
+        return user_error(scrub(str(exc), names).replace(str(work), "<app folder>"))
 
     @app.exception_handler(RequestValidationError)
     async def _bad_request(request, exc):
@@ -310,7 +322,8 @@ def create_app(workdir: str | Path | None = None) -> FastAPI:
 
     @app.exception_handler(Exception)
     async def _bug(request, exc):
-        return JSONResponse({"field": None, "message": f"internal error: {type(exc).__name__}: {exc}"}, status_code=500)
+        return JSONResponse({"field": None, "message": cut_message(f"internal error: {type(exc).__name__}: {exc}")},
+                            status_code=500)
 
     def ok(obj) -> JSONResponse:
         return JSONResponse(to_jsonable(obj))
@@ -418,8 +431,8 @@ def create_app(workdir: str | Path | None = None) -> FastAPI:
         cfg = config_of(body)
         o = _te_options(options_of(body))
         rig_id = (body.get("rig_id") or None) if isinstance(body, dict) else None
-        if rig_id is not None and rig_id not in recordings:
-            raise ConfigError(f"rig_id={rig_id!r}: no such uploaded recording (upload it again)")
+        if rig_id is not None and (not isinstance(rig_id, str) or rig_id not in recordings):
+            raise ConfigError(f"rig_id={shown(rig_id)}: no such uploaded recording (upload it again)")
         out = work / f"report-{uuid.uuid4().hex[:8]}.html"
         samples = _int_option(options_of(body), "samples", 5000, 1, MAX_STUDY_SAMPLES)
         build_report(cfg, out, recording=recordings.get(rig_id) if rig_id else None,
@@ -467,6 +480,22 @@ def create_app(workdir: str | Path | None = None) -> FastAPI:
         job.thread.join(timeout=5.0)
         return ok(job.status())
 
+    # -- measured WG profile tables --
+    @app.post("/api/table")
+    def table_upload(file: UploadFile = File(...)):
+        """A measured WG profile table (CSV ``angle_deg, deviation_mm``): its id names it in ``errors.wg_profile.table``."""
+        from swingdrive.te.errors import read_profile_table
+
+        name = safe_filename(file.filename, "table.csv")
+        tid = store_table(file.file.read(), tables, work)
+        try:
+            angle, value = read_profile_table(str(tables[tid]), "table", None)
+        except SwingdriveError as exc:
+            tables.pop(tid).unlink(missing_ok=True)
+            return user_error(scrub(str(exc), {str(work / f"{tid}.csv"): name}), field="errors.wg_profile.table")
+        return ok({"id": tid, "name": name, "rows": int(angle.size),
+                   "max_abs_deviation_mm": float(np.max(np.abs(value)))})
+
     # -- rig recording --
     @app.post("/api/rig")
     def rig_upload(file: UploadFile = File(...), config: str = Form("{}")):
@@ -477,11 +506,11 @@ def create_app(workdir: str | Path | None = None) -> FastAPI:
             raise ConfigError(f"rig analysis unavailable: {missing.reason}")
         try:
             body = json.loads(config or "{}")
-        except ValueError:
+        except (ValueError, RecursionError):
             raise ConfigError("config: the form field must be JSON") from None
-        cfg = config_of(body)
+        cfg = config_of(body, extra=("options",))
         o = _te_options(options_of(body))
-        name = Path(file.filename or "recording.csv").name
+        name = safe_filename(file.filename, "recording.csv")  # no folders, NUL bytes or 300-character names
         suffix = "".join(Path(name).suffixes[-2:]) if name.lower().endswith(".csv.gz") else Path(name).suffix
         if suffix.lower() not in (".csv", ".csv.gz", ".parquet", ".pq", ".gz"):
             return user_error(f"file={name!r}: a recording is a .csv, .csv.gz or .parquet file", field="rig.file")
@@ -495,8 +524,7 @@ def create_app(workdir: str | Path | None = None) -> FastAPI:
             an = rig.analyze_file(path, cfg.design)
         except SwingdriveError as exc:
             shutil.rmtree(folder, ignore_errors=True)
-            msg = str(exc).replace(str(path), name)
-            return user_error(msg, field="rig.file")
+            return user_error(scrub(str(exc), {str(path): name}), field="rig.file")
         recordings[rid] = path
         summary = an.to_dict()
         summary["source"] = name
@@ -526,3 +554,6 @@ def _motion_laws():
     from swingdrive.motion import MOTION_LAWS
 
     return MOTION_LAWS
+
+
+config_of = _config_of  # a request body to a Config, without uploads (tests, other callers)
