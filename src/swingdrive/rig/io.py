@@ -61,6 +61,7 @@ FORMATS = ("auto", "csv", "parquet")
 DEFAULT_CHUNK_ROWS = 1 << 18  # rows per chunk: 2 MB per float64 column. The cleaning and resampling
 # make ~30 temporary columns per chunk, so this keeps them near 60 MB, while 40 chunks per 1e7 rows
 # keep the per-chunk Python overhead negligible.
+MAX_STEP_TURNS = 1e5  # input turns one time step may bridge; beyond, the timestamp is corrupt, not a pause
 GAP_FACTOR = 4.0  # a time step longer than 4 nominal sample periods is a gap. Shorter holes (up to
 # 3 lost samples) are bridged by the linear resampling, which then still holds the highest expected
 # order of the paper's drive (order 120, ~37 samples per cycle at 20 kHz) to about 1.5 % locally.
@@ -159,6 +160,21 @@ class ReadOptions:
             raise ConfigError(f"gap_factor={self.gap_factor!r}: must be a number above 1")
         if not (0.0 <= self.max_bad_fraction < 1.0):
             raise ConfigError(f"max_bad_fraction={self.max_bad_fraction!r}: must lie in [0, 1)")
+        roles = {"time_col": self.time_col, "input_col": self.input_col, "output_col": self.output_col,
+                 "torque_col": self.torque_col}
+        for role, name in roles.items():
+            if name is not None and (not isinstance(name, str) or not name.strip()):
+                raise ConfigError(f"{role}={name!r}: must name a column of the file (got an empty name)")
+        named = {"time_col": self.time_col, "input_col": self.input_name, "output_col": self.output_name,
+                 "torque_col": self.torque_col}
+        seen = {}
+        for role, name in named.items():
+            if name is None:
+                continue
+            if name in seen:
+                raise ConfigError(f"{role}={name!r}: the column is already the {seen[name].replace('_col', '')} column "
+                                  f"({seen[name]}); each role needs its own column")
+            seen[name] = role
         if self.time_col is None:
             if self.sample_rate_hz is None:
                 raise ConfigError("time_col=None: without a time column give sample_rate_hz [Hz]")
@@ -352,7 +368,10 @@ class _FileSource:
         self.opts = opts
         self.size_bytes = self.path.stat().st_size
         if self.format == "csv":
-            self.names, self._skip, self._delim = _csv_header(self.path, self.gz)
+            try:
+                self.names, self._skip, self._delim = _csv_header(self.path, self.gz)
+            except (OSError, EOFError) as exc:  # a truncated or damaged .csv.gz
+                raise DataError(f"{self.path}: cannot be read ({_reason(exc)}); a truncated or damaged file?") from None
             if all(_looks_numeric(n) for n in self.names if n):
                 raise DataError(
                     f"{self.path}: the first line ({','.join(self.names[:4])}...) holds numbers, not column names; "
@@ -420,6 +439,9 @@ class _FileSource:
                     yield _to_numpy(pa.Table.from_batches(pending), self.columns)
             except pa.ArrowInvalid as exc:
                 raise DataError(self._csv_error(exc)) from None
+            except (OSError, EOFError) as exc:  # a truncated gzip stream, a read error half-way
+                raise DataError(f"{self.path}: cannot be read to the end ({_reason(exc)}); a truncated or damaged "
+                                f"file? rows read so far are not used") from None
         finally:
             fh.close()
         self.bytes_done = self.size_bytes
@@ -442,6 +464,12 @@ class _FileSource:
                 yield _to_numpy(batch, self.columns)
         except (pa.ArrowInvalid, OSError) as exc:
             raise DataError(f"{self.path}: corrupt Parquet data ({exc})") from None
+
+
+def _reason(exc) -> str:
+    """The system's or the decoder's reason, without any of the file's content."""
+    text = getattr(exc, "strerror", None) or (str(exc).splitlines()[0] if str(exc) else type(exc).__name__)
+    return text[:120]
 
 
 def _to_numpy(table, columns) -> dict:
@@ -726,6 +754,15 @@ class Recording:
         d_in = self._in.steps(a_in, dt, rows, r, path)
         d_out = self._out.steps(a_out, dt, rows, r, path)
         rows_steps = rows[1:] if first else rows
+        far = np.flatnonzero(~(np.abs(d_in) <= MAX_STEP_TURNS * 360.0))  # also NaN: a step no speed can bridge
+        if far.size:
+            k = far[0]
+            t_prev = tt[k] if tt.size > k else float("nan")
+            raise DataError(
+                f"{path}: {opts.time_col or 'time'} jumps by {dt[k]:.6g} s at data row {rows_steps[k]} (to {t_prev + dt[k]:.6g} s): "
+                f"across it the input would turn more than {MAX_STEP_TURNS:.0e} times; a corrupt timestamp? "
+                f"(remove the row, or split the recording there)"
+            )
         back = np.flatnonzero(d_in * self.input_direction < 0)
         if back.size:
             k = back[0]
