@@ -37,14 +37,38 @@ def cmd_report(args) -> int:
     return 0
 
 
-def _check_port(port: int) -> None:
+LOOPBACK = ("127.0.0.1", "localhost", "::1")
+
+
+def serve_host(host: str, allow_remote: bool) -> str:
+    """The address to listen on: the loopback interface unless ``--allow-remote`` is given.
+
+    The app has no authentication and no TLS (docs/webapp.md): on another interface anyone who can
+    reach the port can run studies on this machine. Another address therefore needs the explicit
+    flag, and a warning is printed.
+    """
+    host = (host or "").strip()
+    if not host:
+        raise ConfigError("--host='': give an address, e.g. 127.0.0.1 (the default)")
+    try:
+        socket.getaddrinfo(host, None)
+    except (OSError, UnicodeError) as exc:
+        raise ConfigError(f"--host={host!r}: not an address of this machine ({getattr(exc, 'strerror', None) or exc})") from None
+    if host not in LOOPBACK and not allow_remote:
+        raise ConfigError(f"--host={host!r}: the web app has no authentication; to listen on an address other "
+                          f"than the loopback interface, add --allow-remote (and trust everyone who can reach it)")
+    return host
+
+
+def _check_port(port: int, host: str = SERVE_HOST) -> None:
     if not 1 <= port <= 65535:
         raise ConfigError(f"--port={port}: must be an integer from 1 to 65535")
-    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+    family = socket.AF_INET6 if ":" in host else socket.AF_INET
+    with socket.socket(family, socket.SOCK_STREAM) as s:
         try:
-            s.bind((SERVE_HOST, port))
+            s.bind((host, port))
         except OSError as exc:
-            raise ConfigError(f"--port={port}: cannot listen on {SERVE_HOST}:{port} ({exc.strerror or exc}); "
+            raise ConfigError(f"--port={port}: cannot listen on {host}:{port} ({exc.strerror or exc}); "
                               f"is another server running? choose another --port") from None
 
 
@@ -55,9 +79,13 @@ def cmd_serve(args) -> int:
         from swingdrive.web.app import create_app
     except ImportError as exc:
         raise ConfigError(f"serve needs the web extras (fastapi, uvicorn, python-multipart): {exc}") from None
-    _check_port(args.port)
-    print(f"swingdrive web app on http://{SERVE_HOST}:{args.port}/ (Ctrl-C to stop)", file=sys.stderr)
-    uvicorn.run(create_app(), host=SERVE_HOST, port=args.port, log_level="warning")
+    host = serve_host(args.host, args.allow_remote)
+    _check_port(args.port, host)
+    if host not in LOOPBACK:
+        print(f"swingdrive: warning: listening on {host}:{args.port}, reachable from other machines; the app has "
+              f"NO authentication: anyone who can reach this port can use it", file=sys.stderr)
+    print(f"swingdrive web app on http://{host}:{args.port}/ (Ctrl-C to stop)", file=sys.stderr)
+    uvicorn.run(create_app(), host=host, port=args.port, log_level="warning")
     return 0
 
 
@@ -76,6 +104,9 @@ def register(subparsers) -> None:
     p.add_argument("--json", action="store_true", help="machine-readable summary on stdout")
     p.set_defaults(func=cmd_report)
 
-    p = subparsers.add_parser("serve", help="run the local web app (127.0.0.1 only)")
-    p.add_argument("--port", type=int, default=8050, help="TCP port on 127.0.0.1 (default 8050)")
+    p = subparsers.add_parser("serve", help="run the local web app (127.0.0.1 unless --allow-remote)")
+    p.add_argument("--port", type=int, default=8050, help="TCP port (default 8050)")
+    p.add_argument("--host", default=SERVE_HOST, help="address to listen on (default 127.0.0.1, this machine only)")
+    p.add_argument("--allow-remote", action="store_true",
+                   help="allow a --host other than the loopback interface (the app has no authentication)")
     p.set_defaults(func=cmd_serve)

@@ -159,16 +159,25 @@ def cmd_verify(args) -> int:
         return 0
     sizes = ver.sizes_mm
     print(f"linear vs exact, combine {args.combine}: max |difference| [arcsec] by error size [mm]")
-    rows = [[g] + [f"{math.degrees(x) * 3600:.2e}" for x in d] + [f"{ver.slopes[g]:.2f}" if ver.slopes[g] else "-"]
+    def arcsec(v, fmt):  # no valid point: "-", never "nan" or 0.00
+        return "-" if v is None or not math.isfinite(v) else format(math.degrees(v) * 3600 if fmt == "e" else v * 3600, ".2" + fmt)
+
+    rows = [[g] + [arcsec(x, "e") for x in d] + [f"{ver.slopes[g]:.2f}" if ver.slopes[g] else "-"]
             for g, d in ver.linear_vs_exact.items()]
     print_table(rows, ["error"] + [f"{s:.0e}" for s in sizes] + ["slope"])
     print("\npaper (eqs 1-27 as printed) vs exact, each error group scaled so that its largest parameter is 0.006 mm:")
-    rows = [[g, f"{v['exact_peak_to_peak_deg'] * 3600:.2f}", f"{(v['paper_peak_to_peak_deg'] or 0) * 3600:.2f}",
-             f"{(v['max_abs_difference_deg'] or 0) * 3600:.2f}",
+    rows = [[g, arcsec(v["exact_peak_to_peak_deg"], "f"), arcsec(v["paper_peak_to_peak_deg"], "f"),
+             arcsec(v["max_abs_difference_deg"], "f"),
              f"{v['correlation']:.3f}" if v["correlation"] is not None else "-",
              f"{v['sign_agreement']:.2f}" if v["sign_agreement"] is not None else "-"]
             for g, v in ver.paper_vs_exact.items()]
     print_table(rows, ["error", "exact p2p [\"]", "paper p2p [\"]", "max |diff| [\"]", "correlation", "same sign"])
+    none = [g for g, v in ver.paper_vs_exact.items() if not v.get("valid_points", 1)]
+    nan_sizes = [g for g, d in ver.linear_vs_exact.items() if not np.all(np.isfinite(d)) and g not in none]
+    for g in none:
+        print(f"{g}: no valid point (every point of the grid lies in a dwell or has no contact): no result")
+    for g in nan_sizes:
+        print(f"{g}: no valid point at some error sizes (-): no result there")
     return 0
 
 

@@ -25,12 +25,16 @@ def _spec_rad(value, name="--spec-arcsec"):
 def _orders(text):
     if text is None:
         return None
-    if text.strip().lower() in ("", "none"):
+    if text.strip().lower() == "none":
         return ()
+    rule = "must be comma-separated positive integers (orders per ring revolution), or none"
     try:
-        return tuple(int(v) for v in text.split(",") if v.strip())
+        orders = tuple(int(v) for v in text.split(",") if v.strip())
     except ValueError:
-        raise ConfigError(f"--orders={text!r}: must be comma-separated positive integers (orders per ring revolution)") from None
+        raise ConfigError(f"--orders={text!r}: {rule}") from None
+    if not orders:  # '' or ',': nothing typed, which is not the same as asking for none
+        raise ConfigError(f"--orders={text!r}: {rule}")
+    return orders
 
 
 def _count(text):
@@ -217,7 +221,7 @@ def register(subparsers) -> None:
                    help="keep per-assembly values up to N assemblies, stream the statistics above "
                         "(default: 256 MiB of values, ~5e6 assemblies)")
     p.add_argument("--spec-arcsec", type=float, default=None, help="peak-to-peak budget [arcsec]: report the yield")
-    p.add_argument("--orders", default=None, help="orders per ring revolution to report, e.g. 1,12 (default 1,Zk)")
+    p.add_argument("--orders", default=None, help="orders per ring revolution to report, e.g. 1,12, or none (default 1,Zk)")
     p.add_argument("--csv", default=None, metavar="FILE", help="write per-assembly metrics")
     p.add_argument("--plot", default=None, metavar="FILE", help="histogram and CDF of peak-to-peak (PNG)")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS", help="dask.distributed scheduler address")

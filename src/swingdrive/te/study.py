@@ -204,7 +204,8 @@ def verify(design, errors: ErrorSet | None = None, *, sizes_mm=None, step_deg: f
         corr = float(np.corrcoef(pap.te[both], ex.te[both])[0, 1]) if both.sum() > 2 and np.std(pap.te[both]) > 0 and np.std(ex.te[both]) > 0 else None
         paper_exact[g] = {
             "size_mm": reference_mm,
-            "exact_peak_to_peak_deg": float(np.degrees(scale)),
+            "valid_points": int(both.sum()),  # 0: no point where both models hold (dwell, no contact): no result
+            "exact_peak_to_peak_deg": float(np.degrees(scale)) if both.any() else None,
             "paper_peak_to_peak_deg": float(np.degrees(np.ptp(pap.te[both]))) if both.any() else None,
             "max_abs_difference_deg": float(np.degrees(np.abs(d).max())) if d.size else None,
             "difference_relative_to_exact_p2p": float(np.abs(d).max() / scale) if scale > 0 else None,
