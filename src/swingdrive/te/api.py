@@ -29,7 +29,19 @@ def ring_revolution(design, step_deg: float = DEFAULT_STEP_DEG) -> np.ndarray:
     n = int(round(360.0 * design.ratio / step_deg))
     if n < 2 or n > 20_000_000:
         raise ConfigError(f"step_deg={step_deg}: gives {n} points per ring revolution; choose 2 to 2e7")
+    check_tooth_points(n, design.movable_teeth, f"step_deg={step_deg:g}",
+                       f"choose step_deg >= {360.0 * design.ratio * design.movable_teeth / MAX_TOOTH_POINTS:.3g}")
     return np.radians(np.arange(n) * step_deg)
+
+
+MAX_TOOTH_POINTS = 4_000_000  # grid points x teeth of one TE run: ~1.6 GB for the linear model (~400 B each, measured)
+
+
+def check_tooth_points(points: int, teeth: int, where: str, advice: str) -> None:
+    """Refuse a run whose memory (points x teeth) would exceed :data:`MAX_TOOTH_POINTS`."""
+    if points * teeth > MAX_TOOTH_POINTS:
+        raise ConfigError(f"{where}: {points} points x {teeth} teeth = {points * teeth:.3g} tooth-points, more than the "
+                          f"{MAX_TOOTH_POINTS:.0e} one run may hold (memory); {advice}")
 
 
 @dataclass
@@ -142,6 +154,8 @@ def transmission_error(design, errors: ErrorSet | None = None, wg_angle=None, *,
     if not np.all(np.isfinite(phi)):
         raise ConfigError("wg_angle: must be finite")
     teeth = _teeth_for(design, combine, tooth)
+    if wg_angle is not None:
+        check_tooth_points(phi.size, len(teeth), "wg_angle", "give fewer angles")
     pt, pv, state = per_tooth_te(design, errors, phi, teeth, model)
     te, ok, jam = combine_teeth(pt, state, pv, combine)
     info = {}
