@@ -43,7 +43,7 @@ from swingdrive.config import SECTIONS, parse_config
 from swingdrive.design import Design
 from swingdrive.exceptions import ConfigError, SwingdriveError, cut_message, shown
 from swingdrive.report import data as D
-from swingdrive.web.validate import REQUEST_KEYS, check_body, install, resolve_tables, safe_filename, scrub, store_table
+from swingdrive.web.validate import REQUEST_KEYS, release_freed_memory, check_body, install, resolve_tables, safe_filename, scrub, store_table
 
 STATIC = Path(__file__).with_name("static")
 DRAWING_FRAMES = 180  # frames of the animation over one WG revolution: 2 deg steps, smooth at 30 fps
@@ -243,6 +243,7 @@ class StudyJob:
             self.message = f"internal error: {type(exc).__name__}: {exc}"
         finally:
             self.elapsed = time.monotonic() - self.started
+            release_freed_memory()  # the study's chunk arrays: back to the OS, not kept by the allocator
 
 
 def run_study(cfg, opts, tick):

@@ -160,3 +160,29 @@ def install(app, user_error) -> None:
                 return JSONResponse({"field": None, "message": f"request: the body has {n} bytes, more than the "
                                      f"{limit // 2**20} MiB this endpoint accepts"}, status_code=413)
         return await call_next(request)
+
+
+def release_freed_memory() -> None:
+    """Hand memory freed by Python back to the operating system (glibc ``malloc_trim``; a no-op elsewhere).
+
+    A study allocates chunk arrays of tens of MB from the worker threads' malloc arenas; glibc keeps
+    freed arena memory for reuse, so a long-running server's resident size would creep up by the
+    arenas' high-water marks (measured: ~10 MB per cancelled 2e6-assembly study under load) although
+    Python holds nothing (tracemalloc: no growth). Trimming after each study keeps it level.
+    """
+    import ctypes
+    import ctypes.util
+
+    global _LIBC
+    if _LIBC is None:
+        name = ctypes.util.find_library("c")
+        try:
+            _LIBC = ctypes.CDLL(name) if name else False
+        except OSError:
+            _LIBC = False
+    trim = getattr(_LIBC, "malloc_trim", None) if _LIBC else None
+    if trim is not None:
+        trim(0)
+
+
+_LIBC = None
