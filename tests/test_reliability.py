@@ -341,13 +341,21 @@ MUTATIONS = ["", "[", "]", "=", "\"", "'", "\x00", "\xff", "[[", "{", "}", "1e99
              "\n[design]\n", "\n[errors]\n", " = [", "table = '/etc/passwd'", "ring_teeth = ", "[[[[[[[[[["]
 
 
+BASE_CONFIG = ("[design]\nring_teeth = 12\nwaves = 2\nroller_radius = 6.0\n[errors]\n"
+               "wg_eccentricity = {magnitude = 0.006, phase_deg = 60}\nrod_length = [0.006, 0, 0, 0, 0, 0, 0, 0, 0, 0]\n"
+               "[tolerances]\nwg_eccentricity = {tolerance = 0.006}\n")
+
+
+def test_the_config_the_mutations_start_from_is_valid():
+    cfg = loads_config(BASE_CONFIG)
+    assert cfg.design.movable_teeth == 10 and "wg_eccentricity" in cfg.tolerances
+
+
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(st.integers(0, 400), st.sampled_from(MUTATIONS), st.integers(0, 3))
 def test_a_mutated_config_is_a_user_error_or_a_valid_config(tmp_path, at, insert, cut):
     # Property: splice junk into a real config; loading it either works or raises a SwingdriveError.
-    base = ("[design]\nring_teeth = 12\nwaves = 2\nroller_radius = 6.0\n[errors]\n"
-            "wg_eccentricity = {magnitude = 0.006, phase_deg = 60}\nrod_length = [0.006, 0, 0, 0, 0, 0, 0, 0, 0, 0]\n"
-            "[tolerances]\nwg_eccentricity = 0.01\n")
+    base = BASE_CONFIG
     at = min(at, len(base))
     text = base[:at] + insert + base[at + cut:]
     p = tmp_path / "m.toml"
