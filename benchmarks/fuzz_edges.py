@@ -297,7 +297,7 @@ def fuzz_options(n, rng, work):
         if spec[-1] == "--step-deg" and value in ("1e-300", "1e-9", "1e-3", "0.5"):
             value = "1e-9"  # a fine grid must be refused by its size, not run
         if spec[-1] == "--samples" and spec[0] in ("tolerance", "report") and value in ("1e20", "9223372036854775807", "1e300", "5e7", "1e9", "100002", "1000", "1001"):
-            value = "5e9"  # a big study must be refused or bounded, never started here
+            value = "5e11"  # above MAX_SAMPLES (1e10): must be refused; a 5e9 run is allowed (half a day)
         if spec[0] == "serve" and value.isdigit() and 1 <= int(value) <= 65535 and value not in ("0",):
             value = "0"  # never start the server from the fuzzer
         if spec[-1] == "--host":

@@ -16,6 +16,7 @@ BENCH = Path(__file__).resolve().parents[1] / "benchmarks"
     ("te_bench.py", ["linear:", "exact:", "matmul"]),
     ("tolerance_bench.py", ["fraction_of_matmul_rate:"]),
     ("rig_bench.py", ["analyze", "peak RSS"]),
+    ("fuzz_edges.py", ["fuzz configs:", "fuzz web:", "fuzz rig:", "fuzz total crashes: 0"]),
 ])
 def test_benchmark_quick_mode_prints_its_figures(script, figures):
     out = subprocess.run([sys.executable, str(BENCH / script), "--quick"], capture_output=True, text=True, timeout=600)
