@@ -346,7 +346,12 @@ def main(argv=None):
             work = Path(tmp) / name
             work.mkdir()
             t0 = time.perf_counter()
-            counts, findings = CLASSES[name](n, rng, work)
+            here = os.getcwd()
+            os.chdir(work)  # relative outputs (`--out -`, a default report.html) land in the temporary folder
+            try:
+                counts, findings = CLASSES[name](n, rng, work)
+            finally:
+                os.chdir(here)
             dt = time.perf_counter() - t0
             print(f"fuzz {name}: {n} cases in {dt:.1f} s: accepted {counts['accepted']}, refused {counts['refused']}, "
                   f"crash {counts['crash']}", flush=True)
