@@ -3,6 +3,11 @@
 Each group of subcommands lives in its own module with a ``register(subparsers)`` function that
 adds its parsers and sets ``func`` on them. A user mistake (any :class:`SwingdriveError`, a
 missing file) prints one line on stderr and exits non-zero; tracebacks are for bugs only.
+
+For every command, before it runs, :func:`swingdrive.cli.guard.check_args` checks its outputs (none
+may resolve to an input; see docs/reliability.md). Any ``OSError`` while it runs (disk full,
+``/dev/full``, a name the file system refuses) is one line naming the path or standard output,
+and the output files this run created are removed again.
 """
 
 from __future__ import annotations
@@ -66,6 +71,7 @@ def main(argv=None) -> int:
         sys.stdout.flush()  # a full disk behind `> file` is reported here, not at interpreter exit
         return code
     except SwingdriveError as exc:
+        _remove_partial(fresh)  # e.g. a Monte Carlo that fails after its CSV was begun
         print(f"swingdrive: error: {option_names(str(exc), argv)}", file=sys.stderr)
         return exc.exit_code
     except BrokenPipeError:  # e.g. `swingdrive ... | head`: the reader has gone, which is not an error of ours
