@@ -100,7 +100,7 @@ def test_harmonics_must_be_a_list():
     (["draw", "--out", "x.png", "--dpi", "100000"], "argument --dpi: '100000': must be an integer from 10 to 2400"),
     (["profile", "--out", "x.dxf", "--chord-tol", "1e-12"], "--chord-tol='1e-12': must lie in [1e-06, 1] mm"),
     (["tolerance", "--samples", "1e30"], "samples=1e+30: must be at most 1e+10 assemblies (split the run)"),
-    (["verify", "--step-deg", "0"], "step_deg=0.0: must be a positive number of degrees"),
+    (["verify", "--step-deg", "0"], "--step-deg=0.0: must be a positive number of degrees"),  # the option typed
     (["rig", "analyze", "rec.csv", "--top", "-1"], "argument --top: '-1': must be an integer from 0 to 1000"),
     (["rig", "analyze", "rec.csv", "--chunk-rows", "0"], "argument --chunk-rows: '0': must be an integer >= 1"),
     (["rig", "identify", "rec.csv", "--config", "c.toml", "--output-accuracy-arcsec", "nan"],
@@ -110,7 +110,7 @@ def test_harmonics_must_be_a_list():
     (["rig", "simulate", "--out", "o.csv", "--orders", "12:40", "--seed", "-1"], "seed=-1: must be an integer >= 0"),
     (["rig", "simulate", "--out", "o.csv", "--orders", "12:40", "--torque-nm", "nan"], "torque_Nm=nan: must be a finite number"),
     (["rig", "simulate", "--out", "o.csv", "--orders", "12:40", "--duration-s", "1e9"],
-     "duration_s=1e+09 s at 20000 Hz gives 2e+13 samples; a recording holds at most 1e+09"),
+     "--duration-s=1e+09 s at 20000 Hz gives 2e+13 samples; a recording holds at most 1e+09"),
 ])
 def test_bad_options_are_one_line(tmp_path, monkeypatch, capsys, argv, message):
     monkeypatch.chdir(tmp_path)
@@ -120,7 +120,7 @@ def test_bad_options_are_one_line(tmp_path, monkeypatch, capsys, argv, message):
 
 def test_paper_bad_step_is_one_line_and_creates_nothing(tmp_path, capsys):
     out = tmp_path / "study"
-    one_line_error(capsys, ["paper", "--out", str(out), "--step-deg", "0"], "step_deg=0.0: must be a positive number of degrees")
+    one_line_error(capsys, ["paper", "--out", str(out), "--step-deg", "0"], "--step-deg=0.0: must be a positive number of degrees")
     assert not out.exists()
 
 
