@@ -44,7 +44,7 @@ def check_scheduler(scheduler):
     if scheduler is None or not isinstance(scheduler, str):
         return scheduler
     text = scheduler.strip()
-    if text == LOCAL_SCHEDULER:
+    if text == LOCAL_SCHEDULER or re.match(r"^inproc://\S+$", text):  # inproc: a cluster in this process
         return text
     m = _ADDRESS.match(text)
     if not m or not 1 <= int(m.group(1)) <= 65535:
