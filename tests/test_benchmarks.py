@@ -18,6 +18,7 @@ BENCH = Path(__file__).resolve().parents[1] / "benchmarks"
     ("rig_bench.py", ["analyze", "peak RSS", "hysteresis"]),
     ("load_bench.py", ["datasheet", "matmul-times"]),
     ("explore_bench.py", ["evaluations_per_second:", "share_load:", "share_monte_carlo:"]),
+    ("fuzz_edges.py", ["fuzz configs:", "fuzz web:", "fuzz rig:", "fuzz total crashes: 0"]),
 ])
 def test_benchmark_quick_mode_prints_its_figures(script, figures):
     out = subprocess.run([sys.executable, str(BENCH / script), "--quick"], capture_output=True, text=True, timeout=600)

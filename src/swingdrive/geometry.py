@@ -374,16 +374,23 @@ def check_clearances(design, samples: int = 720) -> None:
     """
     c = clearances(design, samples)
     r = design.roller_radius
+    rc, zh, zb = design.distribution_radius, design.waves, design.movable_teeth
     if c.roller_gap_mm <= 0.0:
+        from swingdrive.design import _culprits, _named
+
+        names = _culprits(design, ("ring_teeth", "waves", "distribution_radius", "roller_radius"),
+                          lambda d: 2.0 * d.distribution_radius * math.sin(math.pi / max(d.movable_teeth, 1))
+                          > 2.0 * d.roller_radius)  # order only: pivot spacing against a roller diameter
         raise DesignError(
-            f"roller_radius={r:g} mm: neighbouring rollers collide, their centres come within "
-            f"{c.roller_gap_mm + 2.0 * r:.3f} mm < 2 r = {2 * r:g} mm (fewer movable_teeth, a larger distribution_radius "
-            f"or a smaller roller)"
+            f"{_named(design, names, 'mm')}: neighbouring rollers collide, their centres come within "
+            f"{c.roller_gap_mm + 2.0 * r:.3f} mm < 2 roller_radius = {2 * r:g} mm (fewer movable_teeth = ring_teeth - waves "
+            f"= {zb}, a larger distribution_radius or a smaller roller_radius)"
         )
     if c.roller_rod_mm <= 0.0:
         raise DesignError(
-            f"roller_radius={r:g} mm: a roller hits the neighbouring swing rod, clearance "
-            f"{c.roller_rod_mm:.3f} mm <= 0"
+            f"roller_radius={r:g} mm, ring_teeth={design.ring_teeth}, waves={zh}, distribution_radius={rc:g} mm: "
+            f"a roller hits the neighbouring swing rod, clearance {c.roller_rod_mm:.3f} mm <= 0 (fewer movable_teeth "
+            f"= {zb}, a larger distribution_radius or a smaller roller_radius)"
         )
     if c.rods_cross:
         raise DesignError(

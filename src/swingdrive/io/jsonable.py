@@ -1,8 +1,9 @@
 """Results as plain JSON values: what the CLI's ``--json`` prints and the web app's API returns.
 
-NumPy arrays become lists, NumPy scalars Python numbers, and a value that is not finite (NaN at a
-dwell point, an infinite radius of curvature) becomes ``null``: JSON has no NaN, and a reader
-should see "no value" rather than a number that is not one.
+NumPy arrays become lists, NumPy scalars Python numbers. JSON has no NaN nor infinity, so
+(docs/json.md): an infinite value becomes the string ``"inf"`` or ``"-inf"`` (e.g. a radius of
+curvature on a straight flank), a NaN (an undefined value, e.g. a TE where no tooth drives)
+becomes ``null``: a reader sees "no value" rather than a number that is not one.
 """
 
 from __future__ import annotations
@@ -11,12 +12,14 @@ import math
 
 import numpy as np
 
+JSON_INFINITY = {1: "inf", -1: "-inf"}  # JSON has no infinity: an infinite number is the string "inf" / "-inf"
+
 
 def to_jsonable(obj):
     """``obj`` with every dict, list, tuple and NumPy value turned into JSON-ready Python values.
 
-    Dicts keep their keys, tuples become lists, arrays ``tolist()``, floats that are not finite
-    ``None``; anything else (str, int, bool, None) is returned as it is.
+    Dicts keep their keys, tuples become lists, arrays ``tolist()``, infinite floats ``"inf"`` /
+    ``"-inf"``, NaN ``None``; anything else (str, int, bool, None) is returned as it is.
     """
     if isinstance(obj, dict):
         return {k: to_jsonable(v) for k, v in obj.items()}
@@ -26,6 +29,8 @@ def to_jsonable(obj):
         return to_jsonable(obj.tolist())
     if isinstance(obj, (np.floating, float)):
         v = float(obj)
+        if math.isinf(v):
+            return JSON_INFINITY[1 if v > 0 else -1]
         return v if math.isfinite(v) else None
     if isinstance(obj, (np.integer,)):
         return int(obj)
