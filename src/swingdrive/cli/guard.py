@@ -22,8 +22,9 @@ from swingdrive.io.safe_write import check_output, same_file
 
 # argparse destinations that name a file the command writes / reads
 OUTPUT_OPTIONS = ("out", "csv", "plot", "pdf_out", "html", "json_out", "out_dir", "save", "output")
-INPUT_OPTIONS = ("config", "file", "recording", "files", "recordings", "input", "table", "reference")
-FOLDER_OUTPUTS = {"paper": ("out",)}  # commands whose --out is a folder
+INPUT_OPTIONS = ("config", "file", "recording", "files", "recordings", "input", "table", "reference", "hysteresis", "spec",
+                 "requirement")
+FOLDER_OUTPUTS = {"paper": ("out",), "optimize": ("out",)}  # commands whose --out is a folder
 REFERENCE_KEYS = ("table", "file", "path", "recording")  # keys of a TOML config whose text value is a file it reads
 
 
