@@ -227,8 +227,8 @@ def fuzz_web(n, rng, work):
 
 def fuzz_rig(n, rng, work):
     from swingdrive.cli.main import main
-    from swingdrive.rig.analysis import analyze_file
     from swingdrive.design import Design
+    from swingdrive.rig.analysis import analyze_file
 
     counts, findings = Counter(), []
     rec = work / "base.csv"

@@ -96,12 +96,21 @@ def test_periodicity_and_ranking_of_the_papers_study(study):
 
 
 @pytest.mark.parametrize("group, exact_arcsec", [("wg_eccentricity", 0.36), ("ring_eccentricity", 0.80)])
-def test_eccentricities_cancel_to_first_order_in_the_loaded_drive(group, exact_arcsec):
-    lin = transmission_error(D, paper_errors(D, group), model="linear", combine="loaded")
-    ex = transmission_error(D, paper_errors(D, group), model="exact", combine="loaded")
+def test_eccentricities_cancel_to_first_order_in_the_ot2_weighted_drive(group, exact_arcsec):
+    # the page's figures were measured with MODEL.md sect. 7's OT^2 weighting (kept in combine_teeth for
+    # that comparison); the elastic loaded drive of sect. 9 is pinned in tests/test_load.py
+    from swingdrive.te.api import per_tooth_te, ring_revolution
+    from swingdrive.te.combine import combine_teeth
+
+    phi, teeth = ring_revolution(D), np.arange(D.movable_teeth)
+    p2p = {}
+    for model in ("linear", "exact"):
+        per, valid, state = per_tooth_te(D, paper_errors(D, group), phi, teeth, model)
+        te, ok, _ = combine_teeth(per, state, valid, "loaded")
+        p2p[model] = float(np.ptp(te[ok])) * ARCSEC_PER_RAD
     # round-off: the page quotes 3e-13 and 5e-13 arcsec; any real first-order term would be > 1e-3
-    assert lin.peak_to_peak() * ARCSEC_PER_RAD < 1e-11
-    assert ex.peak_to_peak() * ARCSEC_PER_RAD == quoted(exact_arcsec, 2)
+    assert p2p["linear"] < 1e-11
+    assert p2p["exact"] == quoted(exact_arcsec, 2)
 
 
 def test_rigid_drives_with_zero_backlash_jam():
@@ -110,6 +119,6 @@ def test_rigid_drives_with_zero_backlash_jam():
 
 
 def test_linear_converges_to_exact_with_the_quoted_slopes():
-    ver = verify(D)  # `swingdrive verify`: 1e-4 .. 1e-1 mm, 1 deg steps, loaded
+    ver = verify(D)  # `swingdrive verify`: 1e-4 .. 1e-1 mm, 1 deg steps, the elastic loaded drive at 20 N·m
     slopes = np.array(list(ver.slopes.values()))
-    assert slopes.min() == quoted(2.00, 2) and slopes.max() == quoted(2.19, 2)  # "2.00-2.19"
+    assert slopes.min() == quoted(1.93, 2) and slopes.max() == quoted(2.03, 2)  # "1.93-2.03"

@@ -244,7 +244,7 @@ def test_rig_column_and_encoder_options_name_the_option(capsys, recording, argv,
     try:
         code, out, err = run(capsys, "rig", "analyze", str(recording), "-q", *argv)
     except SystemExit as exc:  # argparse
-        code, (out, err) = exc.code, capsys.readouterr()
+        code, (_out, err) = exc.code, capsys.readouterr()
     one_line_error(code, err, needle)
 
 

@@ -271,7 +271,7 @@ def test_tolerance_and_sensitivity_sections(tol_report):
     sec = _section(html, "sensitivity")
     assert sec.count("<figure>") == 1
     res = sobol_indices(cfg.design, cfg.tolerances, samples=1024, seed=0)  # the report's settings
-    for g, s1 in zip(res.groups, res.S1):
+    for _g, s1 in zip(res.groups, res.S1):
         shown = "0" if abs(s1) < 1e-6 else num(s1, 3)
         assert f"<td class=\"num\">{shown} ±" in sec
 

@@ -163,5 +163,6 @@ def test_an_input_is_never_overwritten(recordings, capsys):
                  ["rig", "bidirectional", str(te), "--plot", str(as_pdf), "--config", str(as_pdf)]):
         code = main(argv)
         err = capsys.readouterr().err
-        assert code == 2 and "same file" in err, (argv, err)
+        # refused before any work, by the command itself or by the CLI's output guard (cli/guard.py)
+        assert code == 2 and ("same file" in err or "is an input of this command" in err), (argv, err)
     assert (sha(as_pdf), sha(te_html)) == before

@@ -24,12 +24,11 @@ from __future__ import annotations
 
 import itertools
 import os
-from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
 import re
+from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
 from contextlib import contextmanager
 
 from swingdrive.exceptions import ConfigError
-
 
 _ADDRESS = re.compile(r"^(?:(?:tcp|tls|ws|wss|ucx)://)?(?:[A-Za-z0-9._-]+|\[[0-9A-Fa-f:]+\]):(\d{1,5})/?$")
 LOCAL_SCHEDULER = "local"  # start a LocalCluster in this process (one worker per core) instead of connecting

@@ -32,7 +32,14 @@ def _refuse_overwrite(outputs, inputs) -> None:
 def cmd_datasheet(args) -> int:
     from swingdrive.cli.common import load_config_warned
     from swingdrive.cli.rig_cmds import _read_options
-    from swingdrive.rig.datasheet import HEADERS, datasheet_table, read_spec, table_rows, write_datasheet_html, write_datasheet_pdf
+    from swingdrive.rig.datasheet import (
+        HEADERS,
+        datasheet_table,
+        read_spec,
+        table_rows,
+        write_datasheet_html,
+        write_datasheet_pdf,
+    )
     from swingdrive.rig.hysteresis import parse_thresholds
     from swingdrive.rig.testio import as_test_error
     from swingdrive.te import errors_from_table

@@ -66,7 +66,6 @@ def _check_value(check) -> str:
 def cmd_design(args) -> int:
     from swingdrive.checks import design_checks
     from swingdrive.kinematics import design_summary
-
     from swingdrive.load import torque_capacity
 
     cfg = load_config(args.config)

@@ -19,9 +19,9 @@ from swingdrive.cli.common import (
     print_table,
     warn,
 )
+from swingdrive.constants import MODELS  # noqa: E402
 from swingdrive.exceptions import ConfigError
 
-from swingdrive.constants import MODELS  # noqa: E402
 DEFAULT_LOAD_STEP_DEG = 2.0  # WG step of `load` over one ring revolution: 1080 points, ~18 per mesh period
 
 

@@ -20,8 +20,8 @@ from swingdrive.cli.common import (
     to_jsonable,
 )
 from swingdrive.constants import COMBINES, LINEAR_COMBINES, MC_STEP_DEG, MODELS, PAPER_STUDY_STEP_DEG, TE_STEP_DEG
-from swingdrive.resolution import te_arcsec, te_note
 from swingdrive.exceptions import ConfigError
+from swingdrive.resolution import te_arcsec, te_note
 
 
 def _errors_of(cfg):

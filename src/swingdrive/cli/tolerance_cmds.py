@@ -8,7 +8,15 @@ import sys
 
 import numpy as np
 
-from swingdrive.cli.common import add_config_argument, bounded_number, load_config_warned, out_path, plot_path, print_json, print_table
+from swingdrive.cli.common import (
+    add_config_argument,
+    bounded_number,
+    load_config_warned,
+    out_path,
+    plot_path,
+    print_json,
+    print_table,
+)
 from swingdrive.constants import COMBINES, DRIVE_COMBINES, FIRST_ORDER_MODELS, MC_STEP_DEG, MODELS, RAD_PER_ARCSEC
 from swingdrive.exceptions import ConfigError
 

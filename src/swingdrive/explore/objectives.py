@@ -42,11 +42,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from swingdrive.constants import ARCSEC_PER_RAD  # noqa: E402
 from swingdrive.design import Design
 from swingdrive.exceptions import ConfigError, DesignError
 from swingdrive.explore import rules
 
-from swingdrive.constants import ARCSEC_PER_RAD  # noqa: E402
 PROFILE_SAMPLES = 2048  # as kinematics.design_summary, so outer_diameter re-evaluates through `swingdrive design`
 
 

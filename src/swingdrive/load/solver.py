@@ -59,6 +59,7 @@ from swingdrive.load.spec import (
 
 RAD_PER_ARCMIN = np.pi / 10800.0
 from swingdrive.constants import RAD_PER_ARCSEC  # noqa: E402
+
 MAX_ITER = 200  # safeguarded Newton: ~6-10 iterations in practice, bisection fallback bounds the rest
 TOL_REL = 1e-13  # relative torque residual at which a point counts as solved (round-off ~1e-15)
 ARM_FLOOR = 1e-9  # |OT_s| [mm] below which a tooth gives the ring no torque (exactly at a dwell)

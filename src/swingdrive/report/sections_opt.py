@@ -10,17 +10,16 @@ from __future__ import annotations
 
 from pathlib import Path
 
-
 from swingdrive.analysis import sensitivity as sens
 from swingdrive.analysis import tolerance as tol
 from swingdrive.constants import ARCSEC_PER_RAD
 from swingdrive.plot import tolerance_plots as tplot
-from swingdrive.rig import analysis as rig
-from swingdrive.rig import compare as cmp
-from swingdrive.rig import plot as rplot
 from swingdrive.report import figures as F
 from swingdrive.report.names import GROUP_NAMES, num
 from swingdrive.resolution import index, index_note, te_arcsec, te_note
+from swingdrive.rig import analysis as rig
+from swingdrive.rig import compare as cmp
+from swingdrive.rig import plot as rplot
 
 REPORT_SAMPLES = 20_000  # assemblies in the report's Monte Carlo: the library default (p99 within ~1 %), < 2 s
 SOBOL_BASE_SAMPLES = 1024  # Saltelli base sample of the report's Sobol study: indices settle to ~0.02

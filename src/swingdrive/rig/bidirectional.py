@@ -37,12 +37,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from swingdrive.constants import ARCSEC_PER_DEG  # noqa: E402
 from swingdrive.design import PAPER_DESIGN, Design
 from swingdrive.rig.analysis import RATIO_TOLERANCE
 from swingdrive.rig.io import ReadOptions
 from swingdrive.rig.testio import TestDataError, read_test_recording
 
-from swingdrive.constants import ARCSEC_PER_DEG  # noqa: E402
 REVERSAL_FRACTION = 0.25  # a reversal must be left by a quarter output revolution: jitter is far smaller
 ZIGZAG_POINTS = 20000  # the reversal search runs on at most this many decimated points, then is refined
 COVERAGE_TOLERANCE_DEG = 0.5  # the common span may fall short of 360 deg by half a degree of output angle

@@ -164,7 +164,7 @@ def parse_spec(table: dict, where: str = "spec") -> dict:
         if key not in senses:
             raise ConfigError(f"{where}: unknown key {key!r}; valid keys: {', '.join(ROW_KEYS)}")
 
-        def num(v, what):
+        def num(v, what, key=key):
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
                 raise ConfigError(f"{where}: {key}{what}={v!r}: must be a finite number >= 0 (in the key's unit)")
             return float(v)

@@ -25,6 +25,7 @@ from swingdrive.rig.synth import encoder_error
 
 RAD_PER_ARCMIN = np.pi / 10800.0
 from swingdrive.constants import RAD_PER_ARCSEC  # noqa: E402
+
 TABLE_POINTS = 2001  # torques per side of the tabulated curve: 0.05 % of the peak apart, a tenth of the
 # analysis' reading window, so that linear interpolation between them stays far below the noise
 TE_STEP_DEG = 0.25  # WG step of the loaded deviation over a ring revolution (120th order: 12 points per cycle)

@@ -46,7 +46,16 @@ from swingdrive.io.jsonable import to_jsonable
 from swingdrive.report import data as D
 from swingdrive.validation import check_choice as _choice
 from swingdrive.validation import is_integer, is_real
-from swingdrive.web.validate import REQUEST_KEYS, release_freed_memory, check_body, install, resolve_tables, safe_filename, scrub, store_table
+from swingdrive.web.validate import (
+    REQUEST_KEYS,
+    check_body,
+    install,
+    release_freed_memory,
+    resolve_tables,
+    safe_filename,
+    scrub,
+    store_table,
+)
 
 STATIC = Path(__file__).with_name("static")
 DRAWING_FRAMES = 180  # frames of the animation over one WG revolution: 2 deg steps, smooth at 30 fps
