@@ -322,6 +322,10 @@ def create_app(workdir: str | Path | None = None) -> FastAPI:
 
     app.mount("/static", StaticFiles(directory=STATIC), name="static")
 
+    from swingdrive.web.routes_ui import router as ui_router  # the page's views, config files, full study
+
+    app.include_router(ui_router)
+
     @app.get("/api/version")
     def version():
         return {"swingdrive": __version__}

@@ -1,0 +1,655 @@
+"""The page's own endpoints: one-request views, TOML config files, the full tolerance study, paper figures.
+
+Added to :func:`swingdrive.web.app.create_app` as a router (``include_router``); they reuse its
+request parsing (:func:`~swingdrive.web.app.config_of`, the options checks) and return the
+library's results as JSON, like the original endpoints, which stay as they are.
+
+What the page needs beyond the basic endpoints, and why it is here:
+
+* ``/vendor/plotly.min.js``: Plotly.js from the installed ``plotly`` wheel (its package data), so
+  the charts work offline; no CDN.
+* ``POST /api/view``: design summary, design checks and TE curves in one request (the page's
+  update after an edit). The TE table adds the mean offset and the rms to the peak-to-peak, the
+  combined curve's order spectrum (orders per ring revolution, :func:`te_metrics` of the tolerance
+  module), and the linear model's range check (see :func:`first_order_check`). Option ``groups``
+  (``"combined"`` or ``"all"``) lets the page draw the combined curve of a slow ``exact`` model first.
+* Values below :data:`RESOLUTION_ARCSEC` are round-off, not results: they are sent as 0 and the
+  response states the resolution once.
+* ``POST /api/config.toml`` / ``POST /api/config/load``: the whole form as a TOML config through
+  :mod:`swingdrive.config` (the same parsing and validation as ``swingdrive ... --config``).
+* ``POST /api/study/full`` (a :class:`~swingdrive.web.app.StudyJob` with a budget, the yield and
+  its interval, percentile intervals), ``/api/study/{id}/sensitivity``, ``/api/study/{id}/allocate``,
+  ``/api/study/{id}/report`` (the report of the study on screen: no rerun).
+* ``POST /api/rig/mapped``: a rig upload with the page's column mapping; messages name the page's
+  controls, not the CLI's options.
+* ``POST /api/paper``: the paper's figures (Wei 2020, Fig. 6a-g) in arc-seconds with the values the
+  paper states.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+import shutil
+import uuid
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from fastapi import APIRouter, Body, File, Form, Request, UploadFile
+from fastapi.responses import FileResponse, JSONResponse, Response
+
+from swingdrive.cli.common import to_jsonable
+from swingdrive.config import loads_config, validate_config
+from swingdrive.exceptions import ConfigError, SwingdriveError
+from swingdrive.report import data as D
+
+ARCSEC_PER_RAD = 180.0 / math.pi * 3600.0
+# TE below 1e-6 arcsec is round-off: the exact solver converges angles to 1e-13 rad = 2e-8 arcsec
+# (te.exact.TOL_Q) and cancelling first-order terms leave ~1e-13 arcsec; 1e-6 arcsec is far below
+# any rig (0.1 arcsec encoders) and far above both floors.
+RESOLUTION_ARCSEC = 1e-6
+# A Sobol index is a ratio of variances estimated by sampling; its round-off floor is ~1e-15 and
+# any physically meaningful index is far above 1e-9.
+INDEX_RESOLUTION = 1e-9
+SPECTRUM_MAX_ORDERS = 1200  # orders per ring revolution sent (the loaded paper drive's TE sits at 60, 120, ... 600)
+# The first-order model's range check: linear is compared with exact when an error parameter
+# exceeds this size [mm]. Below it `swingdrive verify` shows linear within ~1e-3 of exact relative
+# to the TE on the paper drive (difference ~ size^2, TE ~ size), so the check would be wasted.
+FIRST_ORDER_CHECK_MM = 0.05
+FIRST_ORDER_WARN = 0.05  # warn when linear and exact differ by more than 5 % of the exact peak-to-peak
+MAX_CHECK_POINTS = 720  # WG angles of the exact comparison (every 3 deg of a 2160-point ring revolution)
+
+router = APIRouter()
+
+
+def _app():
+    from swingdrive.web import app as A
+
+    return A
+
+
+def ok(obj) -> JSONResponse:
+    return JSONResponse(to_jsonable(obj))
+
+
+def below_resolution(x, floor=RESOLUTION_ARCSEC):
+    """Values with ``|x| < floor`` as exact zeros (NaN kept)."""
+    a = np.asarray(x, dtype=float)
+    return np.where(np.abs(a) < floor, 0.0, a)
+
+
+# --- the plotting library --------------------------------------------------------------------------
+
+
+def plotly_js_path() -> Path:
+    """plotly.min.js from the installed ``plotly`` wheel (``plotly/package_data/plotly.min.js``)."""
+    try:
+        path = Path(str(resources.files("plotly") / "package_data" / "plotly.min.js"))
+    except ModuleNotFoundError:
+        raise ConfigError("plotly is not installed (pip install plotly): the charts need its plotly.min.js") from None
+    if not path.is_file():
+        raise ConfigError(f"plotly.min.js not found in the plotly package ({path})")
+    return path
+
+
+@router.get("/vendor/plotly.min.js", include_in_schema=False)
+def plotly_js():
+    return FileResponse(plotly_js_path(), media_type="application/javascript",
+                        headers={"Cache-Control": "public, max-age=86400"})
+
+
+# --- design checks ---------------------------------------------------------------------------------
+
+
+def design_checks(design, summary: dict) -> tuple[list[dict], str]:
+    """``[{name, status, value, limit, message}]`` and where they came from.
+
+    The library's rules (:func:`swingdrive.checks.design_checks`) when installed; otherwise the
+    checks the design summary already carries (undercut of both profiles, undercut limit of A),
+    each with its status.
+    """
+    mod, _ = D.optional("swingdrive.checks", "design_checks")
+    if mod is not None:
+        out = []
+        for c in mod.design_checks(design):
+            d = c.to_dict() if hasattr(c, "to_dict") else (c if isinstance(c, dict) else vars(c))
+            out.append({k: d.get(k) for k in ("name", "status", "value", "limit", "message", "unit") if k in d})
+        return out, "swingdrive.checks"
+    s = summary
+    rows = []
+
+    def add(name, value, limit, good, message, unit=""):
+        rows.append({"name": name, "status": "pass" if good else "fail", "value": value, "limit": limit,
+                     "message": message, "unit": unit})
+
+    add("ring undercut margin", s["ring_undercut_margin_mm"], 0.0, s["ring_undercut_margin_mm"] > 0,
+        "ring profile's smallest curvature radius minus the roller radius: > 0 means no undercut", "mm")
+    add("WG undercut margin", s["wg_undercut_margin_mm"], 0.0, s["wg_undercut_margin_mm"] > 0,
+        "WG profile's smallest curvature radius minus the roller radius: > 0 means no undercut", "mm")
+    add("swing coefficient below its undercut limit", s["swing_coefficient"], s["undercut_limit_swing_coefficient_rad"],
+        s["swing_coefficient_margin_rad"] > 0, "A must stay below the largest A without undercut", "rad")
+    for w in s.get("warnings") or []:
+        rows.append({"name": "warning", "status": "warn", "value": None, "limit": None, "message": str(w), "unit": ""})
+    return rows, "kinematics.design_summary"
+
+
+# --- the TE view -----------------------------------------------------------------------------------
+
+
+def _label(name: str) -> str:
+    from swingdrive.te.study import GROUP_LABELS
+
+    return GROUP_LABELS.get(name, name).split(" (")[0]
+
+
+def te_view(design, errors, o: dict, groups: str = "all") -> dict:
+    """Curves, table (mean, peak-to-peak, max |TE|, rms [arcsec]) and the combined order spectrum."""
+    from swingdrive.analysis.tolerance import te_metrics
+    from swingdrive.te import transmission_error
+
+    if groups == "combined":
+        active = D.active_groups(errors)
+        results = {"combined": transmission_error(design, errors, **o)} if active else {}
+    else:
+        results = D.te_by_group(design, errors, **o)
+    curves, table = [], []
+    spectrum = None
+    a = _app()
+    for name, res in results.items():
+        c = a._curve(res, name, _label(name))
+        small = res.valid.any() and res.max_abs() * ARCSEC_PER_RAD < RESOLUTION_ARCSEC
+        c["y"] = below_resolution(c["y"]) if not small else np.where(np.isnan(c["y"]), np.nan, 0.0)
+        c["below_resolution"] = bool(small)
+        curves.append(c)
+        if res.valid.any():
+            m = te_metrics(res.te, res.valid, res.ring_angle, ())
+            row = {k: float(below_resolution(m[k] * ARCSEC_PER_RAD)) for k in ("mean", "peak_to_peak", "max_abs", "rms")}
+        else:
+            row = dict.fromkeys(("mean", "peak_to_peak", "max_abs", "rms"))
+        table.append({"name": name, "label": _label(name), **{f"{k}_arcsec": v for k, v in row.items()},
+                      "valid_fraction": float(np.mean(res.valid))})
+    comb = results.get("combined")
+    full_rev = comb is not None and math.isclose(float(np.ptp(comb.ring_angle)) + float(np.diff(comb.ring_angle[:2])[0]) if comb.ring_angle.size > 1 else 0.0,
+                                                 2 * math.pi, rel_tol=1e-6)
+    if comb is not None and comb.valid.any() and full_rev:
+        n = comb.te.size
+        orders = tuple(range(1, min(SPECTRUM_MAX_ORDERS, n // 2 - 1) + 1))
+        amp = below_resolution(te_metrics(comb.te, comb.valid, comb.ring_angle, orders)["orders"] * ARCSEC_PER_RAD)
+        big = np.nonzero(amp >= 1e-3 * amp.max())[0] if amp.max() > 0 else np.zeros(0, int)
+        spectrum = {"orders": list(orders), "amplitude_arcsec": amp,
+                    "max_significant_order": int(orders[big[-1]]) if big.size else None,
+                    "mesh_order": design.ring_teeth, "wg_order": abs(design.signed_ratio)}
+    return {"options": o, "curves": curves, "table": table, "spectrum": spectrum, "resolution_arcsec": RESOLUTION_ARCSEC,
+            "groups": groups, "message": "" if curves else "every error is zero: the drive has no transmission error"}
+
+
+def largest_error_mm(errors) -> float:
+    from swingdrive.te.study import _largest_parameter
+
+    return _largest_parameter(errors)
+
+
+def first_order_check(design, errors, o: dict) -> dict | None:
+    """Linear (or paper) against exact for these errors, when they are large enough to matter.
+
+    The first-order models drop terms of the square of the error (MODEL.md sect. 6; ``swingdrive
+    verify`` shows the difference from ``exact`` growing as size^2, i.e. relative to the TE as the
+    size). Above :data:`FIRST_ORDER_CHECK_MM` the combined TE is solved with ``exact`` on a coarser
+    grid and the difference reported; ``warn`` when it exceeds :data:`FIRST_ORDER_WARN` of the exact
+    peak-to-peak.
+    """
+    from swingdrive.te import transmission_error
+    from swingdrive.te.api import ring_revolution
+
+    if o["model"] == "exact":
+        return None
+    size = largest_error_mm(errors)
+    if not size > FIRST_ORDER_CHECK_MM:
+        return None
+    phi = ring_revolution(design, o["step_deg"])
+    phi = phi[:: max(1, int(math.ceil(phi.size / MAX_CHECK_POINTS)))]
+    kw = {"combine": o["combine"], "tooth": o["tooth"]}
+    fo = transmission_error(design, errors, phi, model=o["model"], **kw)
+    ex = transmission_error(design, errors, phi, model="exact", **kw)
+    both = fo.valid & ex.valid
+    if not both.any():
+        return {"size_mm": size, "warn": True, "message": f"largest error {size:.3g} mm: the exact model finds no valid contact "
+                                                          "for these errors; the first-order result is outside its range"}
+    diff = float(np.abs(fo.te - ex.te)[both].max()) * ARCSEC_PER_RAD
+    p2p = float(np.ptp(ex.te[both])) * ARCSEC_PER_RAD
+    rel = diff / p2p if p2p > 0 else math.inf
+    warn = rel > FIRST_ORDER_WARN or ex.valid.mean() < fo.valid.mean()
+    msg = (f"largest error {size:.3g} mm: {o['model']} and exact differ by up to {diff:.3g} arcsec, "
+           f"{100 * rel:.3g} % of the exact peak-to-peak {p2p:.3g} arcsec"
+           + (" - beyond the first-order model's range; use the exact model" if warn else " (within the first-order range)"))
+    return {"size_mm": size, "max_difference_arcsec": diff, "exact_peak_to_peak_arcsec": p2p, "relative": rel,
+            "warn": bool(warn), "message": msg}
+
+
+@router.post("/api/view")
+def view(body: Any = Body(None)):
+    """Summary, checks and TE of the form in one request (the page's update after an edit)."""
+    from swingdrive.kinematics import design_summary
+
+    a = _app()
+    cfg = a.config_of(body)
+    opts = a.options_of(body)
+    o = a._te_options(opts)
+    groups = a._choice("groups", opts.get("groups", "all"), ("all", "combined"))
+    summary = design_summary(cfg.design)
+    checks, source = design_checks(cfg.design, summary)
+    errors = a._errors_of(cfg)
+    out = {"summary": summary, "checks": checks, "checks_source": source, "te": te_view(cfg.design, errors, o, groups)}
+    out["first_order"] = first_order_check(cfg.design, errors, o) if groups == "all" else None
+    return ok(out)
+
+
+# --- TOML config files -----------------------------------------------------------------------------
+
+_BARE_KEY = re.compile(r"^[A-Za-z0-9_-]+$")
+
+
+def _key(k: str) -> str:
+    return k if _BARE_KEY.match(k) else json.dumps(k)
+
+
+def _value(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        if math.isnan(v):
+            return "nan"
+        if math.isinf(v):
+            return "inf" if v > 0 else "-inf"
+        return repr(v)
+    if isinstance(v, str):
+        return json.dumps(v, ensure_ascii=False)
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_value(x) for x in v) + "]"
+    if isinstance(v, dict):
+        return "{" + ", ".join(f"{_key(k)} = {_value(x)}" for k, x in v.items()) + "}"
+    raise ConfigError(f"config: cannot write a {type(v).__name__} to TOML")
+
+
+def dumps_toml(data: dict) -> str:
+    """A config ``{section: table}`` as TOML text; sub-tables become ``[section.key]`` tables."""
+    lines = ["# swingdrive configuration (lengths mm, angles deg), written by the web app", ""]
+
+    def table(path, t):
+        scalars = {k: v for k, v in t.items() if not isinstance(v, dict)}
+        subs = {k: v for k, v in t.items() if isinstance(v, dict)}
+        if scalars or not subs:
+            lines.append(f"[{'.'.join(_key(p) for p in path)}]")
+            lines.extend(f"{_key(k)} = {_value(v)}" for k, v in scalars.items())
+            lines.append("")
+        for k, v in subs.items():
+            table(path + [k], v)
+
+    for section, t in data.items():
+        if t:
+            table([section], t)
+    return "\n".join(lines)
+
+
+def config_tables(body) -> dict:
+    """The validated tables of a request body: what a TOML file of the form holds."""
+    a = _app()
+    cfg = a.config_of(body)
+    validate_config(cfg)
+    out = {"design": cfg.design.to_dict()}
+    for name in ("errors", "tolerances"):
+        t = getattr(cfg, name)
+        if t:
+            out[name] = t
+    return out
+
+
+@router.post("/api/config.toml")
+def config_toml(body: Any = Body(None)):
+    """The form as a TOML config file (validated first: a file the page writes always loads)."""
+    text = dumps_toml(to_jsonable(config_tables(body)))
+    loads_config(text)  # the round trip must parse
+    return Response(text, media_type="application/toml",
+                    headers={"Content-Disposition": 'attachment; filename="swingdrive.toml"'})
+
+
+@router.post("/api/config/load")
+async def config_load(file: UploadFile = File(...)):
+    """A TOML config file -> its validated tables ``{design, errors, tolerances, rig}`` for the form."""
+    name = Path(file.filename or "config.toml").name
+    raw = await file.read()
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError:
+        raise ConfigError(f"config file {name!r}: not a TOML text file (not UTF-8)") from None
+    try:
+        cfg = loads_config(text)
+    except ConfigError as exc:
+        raise ConfigError(f"config file {name!r}: {exc}") from None
+    validate_config(cfg)
+    return ok({"name": name, "design": cfg.design.to_dict(), "errors": cfg.errors, "tolerances": cfg.tolerances, "rig": cfg.rig})
+
+
+# --- the full tolerance study ----------------------------------------------------------------------
+
+
+def _study_options(body) -> dict:
+    a = _app()
+    opts = a.options_of(body)
+    model = a._choice("model", opts.get("model", "linear"), ("paper", "linear", "exact"))
+    o = {
+        "model": model,
+        "combine": a._choice("study_combine", opts.get("study_combine", "loaded"), ("loaded", "rigid")),
+        "samples": a._int_option(opts, "samples", 2000, 1, a.MAX_EXACT_SAMPLES if model == "exact" else a.MAX_STUDY_SAMPLES),
+        "seed": a._int_option(opts, "seed", 0, 0, 2**63 - 1),
+        "confidence": a._float_option(opts, "confidence", 95.0, 50.0, 99.9, "%") / 100.0,
+    }
+    spec = opts.get("spec", "")
+    o["spec_arcsec"] = None if spec in ("", None) else a._float_option(opts, "spec", 0.0, 1e-9, 1e7, "arcsec")
+    return o
+
+
+def full_study_json(res, opts) -> dict:
+    """Statistics of a :class:`ToleranceResult` for the page: table with percentile intervals, yield."""
+    a = _app()
+    conf = opts["confidence"]
+    spec_rad = opts["spec_arcsec"] / ARCSEC_PER_RAD if opts["spec_arcsec"] else None
+    summ = res.summary(spec_rad=spec_rad, confidence=conf)
+    rows = []
+    for name in ("peak_to_peak", "max_abs", "rms", "mean"):
+        s = summ[f"{name}_deg"]
+        row = {"metric": name}
+        for k in ("mean", "std", "p50", "p95", "p99"):
+            row[k] = float(below_resolution(s[k] * 3600.0))
+            ci = s.get(f"{k}_ci")
+            if ci is not None:
+                row[f"{k}_ci"] = [float(below_resolution(v * 3600.0)) for v in ci]
+        rows.append(row)
+    counts, edges = res.histogram("peak_to_peak", bins=a.HISTOGRAM_BINS)
+    out = {
+        "samples": res.samples, "seed": res.seed, "model": res.model, "combine": res.combine, "confidence": conf,
+        "table": rows, "histogram": {"counts": counts, "edges": np.asarray(edges) * ARCSEC_PER_RAD},
+        "jam_fraction": summ.get("jam_fraction"),
+        "p95_arcsec": summ["peak_to_peak_deg"]["p95"] * 3600.0, "p99_arcsec": summ["peak_to_peak_deg"]["p99"] * 3600.0,
+        "spec_arcsec": opts["spec_arcsec"], "yield": summ.get("yield"), "yield_ci": summ.get("yield_ci"),
+        "resolution_arcsec": RESOLUTION_ARCSEC,
+    }
+    return out
+
+
+class FullStudyJob:
+    """Factory of a :class:`~swingdrive.web.app.StudyJob` that keeps the result object and counts the yield."""
+
+    @staticmethod
+    def make(cfg, opts):
+        a = _app()
+
+        class Job(a.StudyJob):
+            raw = None
+
+            def _run(self):
+                try:
+                    tol, missing = D.optional("swingdrive.analysis.tolerance", "monte_carlo", "tolerances_from_table")
+                    if missing:
+                        raise ConfigError(f"tolerance study unavailable: {missing.reason}")
+                    spec = tol.tolerances_from_table(self.cfg.tolerances, self.cfg.design)
+                    o = self.opts
+                    res = tol.monte_carlo(self.cfg.design, spec, samples=o["samples"], seed=o["seed"], model=o["model"],
+                                          combine=o["combine"], callback=self._tick,
+                                          spec_rad=o["spec_arcsec"] / ARCSEC_PER_RAD if o["spec_arcsec"] else None)
+                    self.raw = res
+                    self.result = full_study_json(res, o)
+                    self.state = "done"
+                except a.StudyCancelled:
+                    self.state = "cancelled"
+                    self.message = f"cancelled after {self.done} of {self.total} assemblies"
+                except SwingdriveError as exc:
+                    self.state = "error"
+                    self.message = str(exc)
+                except Exception as exc:  # a bug: report it on the page, keep serving
+                    self.state = "error"
+                    self.message = f"internal error: {type(exc).__name__}: {exc}"
+                finally:
+                    import time
+
+                    self.elapsed = time.monotonic() - self.started
+
+        return Job(cfg, opts)
+
+
+@router.post("/api/study/full")
+def study_full(request: Request, body: Any = Body(None)):
+    """Start a study with the page's budget and confidence: progress, then yield and intervals."""
+    a = _app()
+    cfg = a.config_of(body)
+    o = _study_options(body)
+    tol, missing = D.optional("swingdrive.analysis.tolerance", "tolerances_from_table")
+    if missing:
+        raise ConfigError(f"tolerance study unavailable: {missing.reason}")
+    tol.tolerances_from_table(cfg.tolerances, cfg.design)  # validate now: the error goes next to its field
+    jobs = request.app.state.jobs
+    for old in [j for j in jobs.values() if j.state != "running"][:-20]:
+        jobs.pop(old.id, None)
+    job = FullStudyJob.make(cfg, o).start()
+    jobs[job.id] = job
+    return ok(job.status())
+
+
+def _done_job(request, job_id):
+    jobs = request.app.state.jobs
+    job = jobs.get(job_id)
+    if job is None or getattr(job, "raw", None) is None:
+        raise ConfigError(f"study={job_id!r}: no finished study on the page (run the study first)")
+    return job
+
+
+@router.post("/api/sensitivity")
+def sensitivity(body: Any = Body(None)):
+    """Sobol indices of the peak-to-peak TE over the toleranced groups (the form's tolerances)."""
+    a = _app()
+    sens, missing = D.optional("swingdrive.analysis.sensitivity", "sobol_indices")
+    if missing:
+        raise ConfigError(f"sensitivity unavailable: {missing.reason}")
+    cfg = a.config_of(body)
+    o = _study_options(body)
+    model = "linear" if o["model"] == "exact" else o["model"]
+    from swingdrive.analysis.tolerance import tolerances_from_table
+
+    spec = tolerances_from_table(cfg.tolerances, cfg.design)
+    if len(spec.groups) < 2:
+        raise ConfigError(f"tolerances: Sobol indices need at least two toleranced error groups; the form has "
+                          f"{', '.join(spec.groups) or 'none'}")
+    res = sens.sobol_indices(cfg.design, spec, samples=1024, seed=o["seed"], model=model, combine=o["combine"],
+                             confidence=o["confidence"])
+    d = res.to_dict()
+    for row in d["indices"]:
+        row["label"] = _label(row["group"])
+        for k in ("S1", "ST", "S1_conf", "ST_conf"):
+            row[k] = float(below_resolution(row[k], INDEX_RESOLUTION))
+    d["resolution"] = INDEX_RESOLUTION
+    d["note"] = ("first-order model" + (" (exact is too slow for Sobol sampling: linear used)" if o["model"] == "exact" else ""))
+    return ok(d)
+
+
+@router.post("/api/allocate")
+def allocate(body: Any = Body(None)):
+    """Cheapest tolerances meeting the page's budget at the page's yield target."""
+    a = _app()
+    al, missing = D.optional("swingdrive.analysis.allocation", "allocate")
+    if missing:
+        raise ConfigError(f"allocation unavailable: {missing.reason}")
+    cfg = a.config_of(body)
+    o = _study_options(body)
+    if not o["spec_arcsec"]:
+        raise ConfigError("spec: give the peak-to-peak TE budget [arcsec] to allocate tolerances against")
+    target = a._float_option(a.options_of(body), "yield_target", 99.0, 50.0, 99.99, "%") / 100.0
+    model = "linear" if o["model"] == "exact" else o["model"]
+    from swingdrive.analysis.tolerance import tolerances_from_table
+
+    spec = tolerances_from_table(cfg.tolerances, cfg.design)
+    res = al.allocate(cfg.design, spec, spec_rad=o["spec_arcsec"] / ARCSEC_PER_RAD, yield_target=target, seed=o["seed"],
+                      model=model, combine=o["combine"])
+    d = res.to_dict()
+    d["rows"] = [{"group": g, "label": _label(g), "initial_mm": res.initial_tolerances[g], "allocated_mm": t,
+                  "cost_factor": res.costs.get(g)} for g, t in res.tolerances.items()]
+    return ok(d)
+
+
+@router.post("/api/study/{job_id}/report")
+def study_report(job_id: str, request: Request, body: Any = Body(None)):
+    """The HTML report with the study shown on the page (its result object: no rerun)."""
+    from swingdrive.report import ReportOptions, build_report
+
+    a = _app()
+    job = _done_job(request, job_id)
+    cfg = a.config_of(body)
+    o = a._te_options(a.options_of(body))
+    rig_id = (body.get("rig_id") or None) if isinstance(body, dict) else None
+    recordings = request.app.state.recordings
+    if rig_id is not None and rig_id not in recordings:
+        raise ConfigError(f"rig_id={rig_id!r}: no such uploaded recording (upload it again)")
+    work = request.app.state.workdir
+    out = work / f"report-{uuid.uuid4().hex[:8]}.html"
+    ro = ReportOptions(samples=job.raw.samples, seed=job.raw.seed, paper_errors_if_empty=False, **o)
+    if "study" in getattr(ReportOptions, "__dataclass_fields__", {}):
+        ro = ReportOptions(samples=job.raw.samples, seed=job.raw.seed, paper_errors_if_empty=False, study=job.raw, **o)
+    build_report(cfg, out, recording=recordings.get(rig_id) if rig_id else None, options=ro)
+    data = out.read_bytes()
+    out.unlink(missing_ok=True)
+    return Response(data, media_type="text/html", headers={"Content-Disposition": 'attachment; filename="swingdrive_report.html"'})
+
+
+# --- rig upload with the page's column mapping -----------------------------------------------------
+
+# CLI option -> the page's control of the same meaning (messages of swingdrive.rig.io name the CLI's)
+PAGE_CONTROLS = {
+    "--input-col NAME": "the 'input column' box (Rig recording)",
+    "--output-col NAME": "the 'output column' box (Rig recording)",
+    "--time-col NAME": "the 'time column' box (Rig recording)",
+    "--input-lines": "'input encoder lines' (Rig recording)",
+    "--output-lines": "'output encoder lines' (Rig recording)",
+    "--counts-per-line": "'counts per line'",
+    "--format parquet": "give it a .parquet name",
+    "--input-col": "the 'input column' box",
+    "--output-col": "the 'output column' box",
+    "--time-col": "the 'time column' box",
+}
+
+
+def page_message(msg: str) -> str:
+    for cli, page in PAGE_CONTROLS.items():
+        msg = msg.replace(cli, page)
+    return msg
+
+
+@router.post("/api/rig/mapped")
+def rig_mapped(request: Request, file: UploadFile = File(...), config: str = Form("{}"), mapping: str = Form("{}")):
+    """:func:`swingdrive.rig.analysis.analyze_file` with the page's column mapping, then the comparison."""
+    a = _app()
+    rig, missing = D.optional("swingdrive.rig.analysis", "analyze_file")
+    if missing:
+        raise ConfigError(f"rig analysis unavailable: {missing.reason}")
+    from swingdrive.rig.io import Encoder, ReadOptions
+
+    try:
+        body = json.loads(config or "{}")
+        m = a.coerce(json.loads(mapping or "{}"))
+    except ValueError:
+        raise ConfigError("config: the form field must be JSON") from None
+    if not isinstance(m, dict):
+        raise ConfigError("mapping: must be a JSON object")
+    cfg = a.config_of(body)
+    o = a._te_options(a.options_of(body))
+
+    def col(key, default):
+        v = m.get(key)
+        return default if v in (None, "") else str(v)
+
+    def lines(key):
+        v = m.get(key)
+        if v in (None, ""):
+            return None
+        if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+            raise ConfigError(f"rig.{key}={v!r}: encoder lines per revolution must be a positive integer")
+        return v
+
+    cpl = m.get("counts_per_line") or 4
+    if isinstance(cpl, bool) or not isinstance(cpl, int) or cpl < 1:
+        raise ConfigError(f"rig.counts_per_line={cpl!r}: must be a positive integer (4 for plain quadrature)")
+    try:
+        ropts = ReadOptions(time_col=col("time_col", "time_s"), input_col=col("input_col", None), output_col=col("output_col", None),
+                            input_encoder=Encoder(lines("input_lines"), cpl), output_encoder=Encoder(lines("output_lines"), cpl))
+    except SwingdriveError as exc:
+        return a.user_error(page_message(str(exc)), field="rig.mapping")
+    name = Path(file.filename or "recording.csv").name
+    low = name.lower()
+    if not low.endswith((".csv", ".csv.gz", ".parquet", ".pq", ".gz")):
+        return a.user_error(f"file={name!r}: a recording is a .csv, .csv.gz or .parquet file", field="rig.file")
+    rid = uuid.uuid4().hex[:12]
+    folder = request.app.state.workdir / f"rig-{rid}"
+    folder.mkdir()
+    path = folder / re.sub(r"[^\w.\-]", "_", name)
+    with path.open("wb") as fh:
+        shutil.copyfileobj(file.file, fh)
+    try:
+        an = rig.analyze_file(path, cfg.design, ropts)
+    except SwingdriveError as exc:
+        shutil.rmtree(folder, ignore_errors=True)
+        msg = page_message(str(exc).replace(str(path), name))
+        field = "rig.mapping" if "column" in msg else "rig.file"
+        return a.user_error(msg, field=field)
+    request.app.state.recordings[rid] = path
+    summary = an.to_dict()
+    summary["source"] = name
+    out = {"id": rid, "summary": summary, "curves": [], "comparison": None, "message": ""}
+    cmp, missing = D.optional("swingdrive.rig.compare", "compare_with_model")
+    step = lambda n: max(1, int(math.ceil(n / a.MAX_CURVE_POINTS)))  # noqa: E731
+    if cmp is None:
+        k = step(an.angle_deg.size)
+        out["curves"].append({"name": "rig", "label": "rig, synchronous average", "x": an.angle_deg[::k], "y": an.sync_te_deg[::k] * 3600.0})
+        out["message"] = missing.note()
+        return ok(out)
+    combine = "loaded" if o["combine"] == "single" else o["combine"]
+    c = cmp.compare_with_model(an, cfg.design, a._errors_of(cfg), model=o["model"], combine=combine)
+    k = step(c.angle_deg.size)
+    out["comparison"] = c.to_dict()
+    out["curves"] = [
+        {"name": "rig", "label": "rig, synchronous average (zero mean)", "x": c.angle_deg[::k], "y": c.measured_deg[::k] * 3600.0},
+        {"name": "model", "label": f"model {c.model}, {c.combine} (zero mean, shifted {c.shift_deg:+.3g} deg)",
+         "x": c.angle_deg[::k], "y": c.model_deg[::k] * 3600.0},
+    ]
+    if o["combine"] == "single":
+        out["message"] = "the rig measures the whole drive: the model is compared as 'loaded' (all driving teeth), not 'single'"
+    return ok(out)
+
+
+# --- the paper's figures ---------------------------------------------------------------------------
+
+
+@router.post("/api/paper")
+def paper(body: Any = Body(None)):
+    """Wei 2020, Fig. 6a-g recomputed on the form's design, in arc-seconds, with the paper's stated values."""
+    from swingdrive.te.study import GROUP_LABELS, PAPER_CLAIMS, paper_study
+
+    a = _app()
+    cfg = a.config_of(body)
+    st = paper_study(cfg.design, models=("paper", "linear"), step_deg=1.0)
+    figs = []
+    for g, label in GROUP_LABELS.items():
+        curves = []
+        for model in ("paper", "linear"):
+            res = st.curves.get((g, model))
+            if res is None:
+                continue
+            c = a._curve(res, f"{model}", f"{model} model")
+            c["y"] = below_resolution(c["y"])
+            curves.append(c)
+        stated = PAPER_CLAIMS.get(f"max_{g}_deg")
+        figs.append({"group": g, "title": label, "curves": curves,
+                     "stated_max_arcsec": None if stated is None else stated * 3600.0})
+    return ok({"figures": figs, "claims": PAPER_CLAIMS, "combine": "single"})
