@@ -1,14 +1,21 @@
-// swingdrive web page: collects the form, calls the JSON API, draws what comes back in SVG.
-// No model code here: every number comes from the server (the library); this file only draws.
+// swingdrive web page: collects the form, calls the JSON API, shows what comes back.
+// No model code here: every number comes from the server (the library). The drive is drawn in
+// SVG; the charts are Plotly.js (served by the app from the installed plotly wheel, no network).
 "use strict";
 
 const SVGNS = "http://www.w3.org/2000/svg";
 const COLOURS = ["#1f77b4", "#ff7f0e", "#2ca02c", "#9467bd", "#8c564b", "#e377c2", "#17becf", "#bcbd22"];
-const DEBOUNCE_MS = 350;   // wait after the last keystroke before recomputing
-const POLL_MS = 200;       // study progress polling
+const DEBOUNCE_MS = 80;    // wait after the last keystroke before recomputing (typing a number: ~100 ms between keys)
+const POLL_MS = 150;       // study progress polling
 const FPS = 30;            // animation frames per second
+const ANIM_STEPS = 180;    // positions of the animation across the range shown
+const PLOT_CONFIG = { displaylogo: false, responsive: true, modeBarButtonsToRemove: ["select2d", "lasso2d"] };
+const FONT = { family: "system-ui, sans-serif", size: 13 };
 
-const state = { drawing: null, frame: 0, playing: null, te: null, job: null, rigId: null, seq: 0, timer: null };
+const state = {
+  drawing: null, pos: 0, playing: null, te: null, job: null, shownStudy: null, rigId: null, seq: 0, timer: null,
+  range: "ring", locked: {}, keys: {}, design: null, alloc: null, paperErrors: null, lastTiming: null,
+};
 
 const $ = (sel) => document.querySelector(sel);
 const byName = (name) => document.querySelector(`[name="${name}"]`);
@@ -20,8 +27,32 @@ function el(tag, attrs = {}, parent = null) {
   return e;
 }
 
-// ---------------------------------------------------------------- form <-> request body
+// ---------------------------------------------------------------- form <-> config tables
 function val(name) { const e = byName(name); return e ? e.value.trim() : ""; }
+
+// "a, b, c" -> ["a", "b", "c"] (a per-rod / per-space list); one value stays a value
+function listOrValue(text) {
+  if (!text.includes(",")) return text;
+  return text.split(",").map((x) => x.trim()).filter((x) => x !== "");
+}
+
+// "2: 0.002 @ 30; 4: 0.001" -> [{order, amplitude, phase_deg}]
+function parseHarmonics(text) {
+  const out = [];
+  for (const part of text.split(";").map((x) => x.trim()).filter(Boolean)) {
+    const m = part.match(/^([^:]+):([^@]+)(?:@(.+))?$/);
+    if (!m) throw new FieldError("errors.wg_profile.harmonics", `WG profile harmonics: '${part}' is not 'order: amplitude @ phase'`);
+    const h = { order: m[1].trim(), amplitude: m[2].trim() };
+    if (m[3] !== undefined) h.phase_deg = m[3].trim();
+    out.push(h);
+  }
+  return out;
+}
+function harmonicsText(list) {
+  return (list || []).map((h) => `${h.order}: ${h.amplitude}` + (h.phase_deg !== undefined ? ` @ ${h.phase_deg}` : "")).join("; ");
+}
+
+class FieldError extends Error { constructor(field, message) { super(message); this.field = field; } }
 
 function errorsTable() {
   const t = {};
@@ -29,10 +60,15 @@ function errorsTable() {
     const m = val(`errors.${g}.magnitude`), p = val(`errors.${g}.phase_deg`);
     if (m !== "" || p !== "") { t[g] = {}; if (m !== "") t[g].magnitude = m; if (p !== "") t[g].phase_deg = p; }
   }
-  for (const g of ["wg_profile", "rod_length"]) if (val(`errors.${g}`) !== "") t[g] = val(`errors.${g}`);
+  const c = val("errors.wg_profile"), h = val("errors.wg_profile.harmonics");
+  if (h !== "") { t.wg_profile = { harmonics: parseHarmonics(h) }; if (c !== "") t.wg_profile.constant = c; }
+  else if (c !== "") t.wg_profile = c;
+  if (val("errors.rod_length") !== "") t.rod_length = listOrValue(val("errors.rod_length"));
   const rp = {};
-  for (const k of ["form", "radial", "pitch"]) if (val(`errors.ring_profile.${k}`) !== "") rp[k] = val(`errors.ring_profile.${k}`);
+  if (val("errors.ring_profile.form") !== "") rp.form = val("errors.ring_profile.form");
+  for (const k of ["radial", "pitch"]) if (val(`errors.ring_profile.${k}`) !== "") rp[k] = listOrValue(val(`errors.ring_profile.${k}`));
   if (Object.keys(rp).length) t.ring_profile = rp;
+  for (const [path, v] of Object.entries(state.locked)) if (path.startsWith("errors.")) t[path.slice(7)] = v;
   return t;
 }
 
@@ -44,24 +80,129 @@ function tolerancesTable() {
     t[g] = { tolerance: v };
     if (!g.endsWith("eccentricity")) t[g].distribution = dist;
   }
+  for (const [path, v] of Object.entries(state.locked)) if (path.startsWith("tolerances.")) t[path.slice(11)] = v;
   return t;
 }
 
-function body(extra = {}) {
+function designTable() {
   const design = {};
   for (const e of document.querySelectorAll('[name^="design."]')) design[e.name.slice(7)] = e.value.trim();
+  return design;
+}
+
+function studyOptions() {
+  return { samples: val("options.samples"), seed: val("options.seed"), study_combine: val("options.study_combine"),
+           spec: val("options.spec"), confidence: val("options.confidence"), yield_target: val("options.yield_target") };
+}
+
+function body(extra = {}) {
   return {
-    design, errors: errorsTable(), tolerances: tolerancesTable(),
+    design: designTable(), errors: errorsTable(), tolerances: tolerancesTable(),
     options: { model: val("options.model"), combine: val("options.combine"), tooth: val("options.tooth"), ...extra },
   };
 }
 
-function fill(prefix, obj) {
-  for (const [k, v] of Object.entries(obj)) {
-    const name = `${prefix}.${k}`;
-    if (v !== null && typeof v === "object") fill(name, v);
-    else { const e = byName(name); if (e) e.value = String(v); }
+// what each output depends on: an output computed for another key is stale
+function keys() {
+  let b;
+  try { b = body(studyOptions()); } catch (e) { return { design: "bad", te: "bad", study: "bad" }; }
+  const d = JSON.stringify(b.design), o = b.options;
+  return {
+    design: d,
+    te: JSON.stringify([b.design, b.errors, o.model, o.combine, o.tooth]),
+    study: JSON.stringify([b.design, b.tolerances, o.model, o.study_combine, o.samples, o.seed, o.spec, o.confidence, o.yield_target]),
+  };
+}
+
+function markStale() {
+  const k = keys();
+  for (const p of document.querySelectorAll(".out")) {
+    const dep = p.dataset.depends, have = p.dataset.key;
+    p.classList.toggle("stale", have !== undefined && have !== k[dep]);
   }
+}
+function stamp(panelId, dep, k = keys()) { const p = $(panelId); p.dataset.key = k[dep]; p.classList.remove("stale"); }
+
+// ---------------------------------------------------------------- filling the form from tables
+function setVal(name, v) { const e = byName(name); if (e) e.value = v === undefined || v === null ? "" : String(v); }
+
+function lock(path, value, why) {
+  state.locked[path] = value;
+  const names = { "errors.rod_eccentricity": ["errors.rod_eccentricity.magnitude", "errors.rod_eccentricity.phase_deg"] };
+  for (const n of names[path] || [path, `${path}.tolerance`]) {
+    const e = byName(n);
+    if (e) { e.value = ""; e.disabled = true; e.placeholder = "from file (kept)"; e.title = why; }
+  }
+}
+function unlockAll() {
+  for (const path of Object.keys(state.locked)) {
+    for (const e of document.querySelectorAll(`[name^="${path}"]`)) { e.disabled = false; e.placeholder = ""; e.title = ""; }
+  }
+  state.locked = {};
+  showLocked();
+}
+function showLocked() {
+  const n = $("#locked-note"), paths = Object.keys(state.locked);
+  n.innerHTML = "";
+  if (!paths.length) return;
+  n.append(`The form cannot show ${paths.join(", ")} (per-rod lists of tables, measured tables or tolerance details); `
+    + "their loaded values are kept and used. ");
+  const b = document.createElement("button");
+  b.type = "button"; b.id = "unlock"; b.textContent = "drop them (edit in the form)";
+  b.addEventListener("click", () => { unlockAll(); scheduleUpdate(); });
+  n.appendChild(b);
+}
+
+function isScalar(v) { return typeof v === "number" || typeof v === "string"; }
+function scalarList(v) { return Array.isArray(v) && v.every(isScalar); }
+
+function fillTables(t) {
+  unlockAll();
+  if (t.design) for (const [k, v] of Object.entries(t.design)) setVal(`design.${k}`, v);
+  const e = t.errors || {};
+  for (const n of document.querySelectorAll('[name^="errors."]')) n.value = "";
+  for (const g of ["wg_eccentricity", "rod_eccentricity", "ring_eccentricity"]) {
+    const v = e[g];
+    if (v === undefined) continue;
+    if (v && !Array.isArray(v) && typeof v === "object") { setVal(`errors.${g}.magnitude`, v.magnitude ?? ""); setVal(`errors.${g}.phase_deg`, v.phase_deg ?? ""); }
+    else lock(`errors.${g}`, v, "a list of one eccentricity per rod");
+  }
+  if (e.wg_profile !== undefined) {
+    const w = e.wg_profile;
+    if (isScalar(w)) setVal("errors.wg_profile", w);
+    else if (w && typeof w === "object" && !("table" in w)) { setVal("errors.wg_profile", w.constant ?? ""); setVal("errors.wg_profile.harmonics", harmonicsText(w.harmonics)); }
+    else lock("errors.wg_profile", w, "a measured profile table");
+  }
+  if (e.rod_length !== undefined) { if (isScalar(e.rod_length) || scalarList(e.rod_length)) setVal("errors.rod_length", [].concat(e.rod_length).join(", ")); else lock("errors.rod_length", e.rod_length, "not a number or list"); }
+  if (e.ring_profile !== undefined) {
+    const rp = e.ring_profile;
+    const fine = rp && typeof rp === "object" && isScalar(rp.form ?? 0) && ["radial", "pitch"].every((k) => rp[k] === undefined || isScalar(rp[k]) || scalarList(rp[k]));
+    if (fine) { setVal("errors.ring_profile.form", rp.form ?? ""); for (const k of ["radial", "pitch"]) if (rp[k] !== undefined) setVal(`errors.ring_profile.${k}`, [].concat(rp[k]).join(", ")); }
+    else lock("errors.ring_profile", rp, "not numbers or per-space lists");
+  }
+  if (t.tolerances) {
+    for (const n of document.querySelectorAll('[name^="tolerances."][name$=".tolerance"]')) n.value = "";
+    for (const [g, v] of Object.entries(t.tolerances)) {
+      const simple = v && typeof v === "object" && isScalar(v.tolerance) && Object.keys(v).every((k) => ["tolerance", "distribution"].includes(k));
+      if (simple) { setVal(`tolerances.${g}.tolerance`, v.tolerance); if (v.distribution) setVal("tolerances.distribution", v.distribution); }
+      else lock(`tolerances.${g}`, v, "tolerance entries with lists, harmonics or cost factors");
+    }
+  }
+  if (t.options) for (const [k, v] of Object.entries(t.options)) if (byName(`options.${k}`)) setVal(`options.${k}`, v);
+  showLocked();
+}
+
+// the form in the page address (#...): a link reproduces the page
+function saveUrl() {
+  let b;
+  try { b = body(studyOptions()); } catch (e) { return; }
+  const s = { design: b.design, errors: b.errors, tolerances: b.tolerances, options: b.options };
+  history.replaceState(null, "", "#" + encodeURIComponent(JSON.stringify(s)));
+}
+function loadUrl() {
+  if (location.hash.length < 2) return false;
+  try { fillTables(JSON.parse(decodeURIComponent(location.hash.slice(1)))); return true; }
+  catch (e) { showGlobal(`the page address holds no readable form state (${e.message}); the defaults are shown`); return false; }
 }
 
 // ---------------------------------------------------------------- errors next to fields
@@ -108,43 +249,101 @@ async function api(path, payload, { method = "POST", raw = false } = {}) {
 function setStatus(text) { $("#status").textContent = text; }
 
 // ---------------------------------------------------------------- update cycle
+function onEdit() { markStale(); scheduleUpdate(); }
 function scheduleUpdate() { clearTimeout(state.timer); state.timer = setTimeout(update, DEBOUNCE_MS); }
 
 async function update() {
-  const seq = ++state.seq;
-  const b = body();
-  setStatus("computing...");
-  clearErrors((f) => f && !f.startsWith("options.samples") && !f.startsWith("options.seed") && !f.startsWith("rig") && !f.startsWith("download") && !f.startsWith("tolerances"));
+  const seq = ++state.seq, t0 = performance.now();
+  state.editAt = state.editAt || t0;
+  let b;
+  clearErrors((f) => f && (f.startsWith("design") || f.startsWith("errors") || f.startsWith("options.model") || f.startsWith("options.combine") || f.startsWith("options.tooth")));
   hideGlobal();
+  try { b = body(); } catch (e) {
+    if (e instanceof FieldError) { showError(e.field, e.message); setStatus("input needs attention"); markStale(); invalidate(); return; }
+    throw e;
+  }
+  setStatus("computing...");
+  const k = keys();
+  const exact = b.options.model === "exact";
   try {
-    const [design, te, drawing] = await Promise.all([
-      api("/api/design", b), api("/api/te", b), api("/api/drawing", b),
-    ]);
+    const designKey = JSON.stringify(b.design);
+    const drawingP = state.drawing && state.drawingKey === designKey ? Promise.resolve(state.drawing) : api("/api/drawing", b);
+    const first = api("/api/view", { ...b, options: { ...b.options, groups: exact ? "combined" : "all" } });
+    const [view, drawing] = await Promise.all([first, drawingP]);
     if (seq !== state.seq) return;  // a newer edit is on its way
-    showSummary(design.summary);
-    state.te = te; drawTE();
-    state.drawing = drawing; state.frame = Math.min(state.frame, drawing.frames.wg_angle_deg.length - 1);
-    $("#wg-angle").max = drawing.frames.wg_angle_deg.length - 1;
-    drawDrive();
-    for (const id of ["#drive", "#te-chart"]) $(id).classList.remove("stale");
+    state.drawing = drawing; state.drawingKey = designKey;
+    showView(view, drawing, k);
+    state.lastTiming = performance.now() - t0;
+    document.body.dataset.teUpdatedAt = String(performance.now());
+    if (exact) {   // the slow model: combined curve first, then every group
+      setStatus("computing the single errors (exact)...");
+      const all = await api("/api/view", { ...b, options: { ...b.options, groups: "all" } });
+      if (seq !== state.seq) return;
+      showView(all, drawing, k);
+    }
     setStatus("up to date");
+    saveUrl();
   } catch (e) {
     if (seq !== state.seq) return;
-    for (const id of ["#drive", "#te-chart"]) $(id).classList.add("stale");
+    markStale(); invalidate();
     if (e instanceof ApiError) { showError(e.data.field, e.data.message); setStatus("input needs attention"); }
     else { showGlobal(`cannot reach the server: ${e.message}`); setStatus("offline"); }
   }
 }
 
-// ---------------------------------------------------------------- design summary
-function showSummary(s) {
-  const w = $("#warnings");
-  w.innerHTML = "";
-  const msgs = s.warnings || [];
-  const p = document.createElement("p");
-  p.className = msgs.length ? "warning" : "ok";
-  p.textContent = msgs.length ? msgs.join("; ") : `No undercut: ring margin ${fmt(s.ring_undercut_margin_mm)} mm, swing coefficient ${fmt(s.swing_coefficient_margin_rad)} rad below its undercut limit.`;
-  w.appendChild(p);
+// a bad input: the outputs of the form keep their old values only marked stale; the checks are withdrawn
+function invalidate() {
+  for (const id of ["#drive-panel", "#checks-panel", "#te-panel"]) $(id).classList.add("stale");
+  const t = $("#checks");
+  if (t.rows.length) {
+    for (const td of t.querySelectorAll("td.status")) { td.textContent = "?"; td.className = "status unknown"; }
+    $("#checks-source").textContent = "The checks are withdrawn until the input is valid again.";
+  }
+  $("#first-order").hidden = true;
+}
+
+function showView(view, drawing, k) {
+  state.design = view.summary;
+  showChecks(view.checks, view.checks_source, view.summary);
+  stamp("#checks-panel", "design", k);
+  state.te = view.te;
+  drawTE(); drawSpectrum(); teTable();
+  stamp("#te-panel", "te", k);
+  $("#wg-angle").max = ANIM_STEPS - 1;
+  drawDrive();
+  stamp("#drive-panel", "design", k);
+  const fo = $("#first-order");
+  if (view.first_order && view.first_order.warn) {
+    fo.hidden = false; fo.innerHTML = "";
+    fo.append(view.first_order.message + " ");
+    const b = document.createElement("button");
+    b.type = "button"; b.id = "use-exact"; b.textContent = "use exact";
+    b.addEventListener("click", () => { byName("options.model").value = "exact"; onEdit(); });
+    fo.appendChild(b);
+  } else if (view.first_order || view.te.groups === "all") { fo.hidden = true; }
+}
+
+// ---------------------------------------------------------------- checks and summary
+const STATUS_TEXT = { pass: "pass", warn: "warn", fail: "fail" };
+
+function showChecks(checks, source, s) {
+  const t = $("#checks");
+  t.innerHTML = "";
+  const h = t.createTHead().insertRow();
+  for (const x of ["check", "status", "value", "limit", "note"]) { const th = document.createElement("th"); th.textContent = x; h.appendChild(th); }
+  const tb = t.createTBody();
+  for (const c of checks) {
+    const tr = tb.insertRow();
+    tr.dataset.status = c.status;
+    tr.insertCell().textContent = c.name;
+    const st = tr.insertCell(); st.textContent = STATUS_TEXT[c.status] || c.status; st.className = `status ${c.status}`;
+    const u = c.unit ? ` ${c.unit}` : "";
+    tr.insertCell().textContent = c.value === null || c.value === undefined ? "" : fmt(c.value) + u;
+    tr.insertCell().textContent = c.limit === null || c.limit === undefined ? "" : fmt(c.limit) + u;
+    tr.insertCell().textContent = c.message || "";
+  }
+  const worst = checks.some((c) => c.status === "fail") ? "fail" : checks.some((c) => c.status === "warn") ? "warn" : "pass";
+  $("#checks-source").textContent = `Overall: ${worst}. Rules from ${source}.`;
   const rows = [
     ["movable teeth Zb", s.movable_teeth], ["ratio i", s.signed_ratio], ["base swing angle beta0 [deg]", s.beta0_deg],
     ["full swing 2A [deg]", s.swing_deg], ["ring min curvature radius [mm]", s.ring_min_curvature_radius_mm],
@@ -161,15 +360,12 @@ function showSummary(s) {
 function fmt(v) {
   if (v === null || v === undefined) return "-";
   if (Array.isArray(v)) return v.map(fmt).join(" ... ");
-  if (typeof v === "number") return Number.isInteger(v) ? String(v) : (Math.abs(v) >= 1e4 || Math.abs(v) < 1e-3 && v !== 0 ? v.toExponential(3) : v.toPrecision(4));
+  if (typeof v === "boolean") return v ? "yes" : "no";
+  if (typeof v === "number") {
+    if (v === 0) return "0";
+    return Number.isInteger(v) ? String(v) : (Math.abs(v) >= 1e5 || Math.abs(v) < 1e-3 ? v.toExponential(3) : String(+v.toPrecision(4)));
+  }
   return String(v);
-}
-
-// TE below a micro-arcsecond is round-off of a cancellation (e.g. the eccentricities in the loaded
-// drive), not a result: show it as 0 rather than as 1.6e-13
-const ARCSEC_FLOOR = 1e-6;
-function arcsec(v) {
-  return typeof v === "number" && Math.abs(v) < ARCSEC_FLOOR ? 0 : v;
 }
 
 function table(t, headers, rows) {
@@ -180,6 +376,21 @@ function table(t, headers, rows) {
   for (const r of rows) { const tr = tb.insertRow(); for (const c of r) tr.insertCell().textContent = fmt(c); }
 }
 
+// ---------------------------------------------------------------- ranges of the TE chart and the animation
+function spans() {
+  const s = state.design;
+  const zk = s ? s.ring_teeth : 12, i = s ? Math.abs(s.signed_ratio) : 6;
+  return { mesh: 360 / zk, wg: 360 / i, ring: 360 };
+}
+function viewRange() {
+  const sp = spans()[state.range];
+  let x0 = 0;
+  const gd = $("#te-chart");
+  if (gd.layout && gd.layout.xaxis && gd.layout.xaxis.range && state.range !== "ring") x0 = Math.max(0, Math.min(360 - sp, +gd.layout.xaxis.range[0]));
+  return [x0, x0 + sp];
+}
+function markerRingDeg() { const [a, b] = state.animRange || [0, 360]; return a + (b - a) * state.pos / ANIM_STEPS; }
+
 // ---------------------------------------------------------------- the drive
 function polyPoints(pts) { return pts.map((p) => `${p[0]},${p[1]}`).join(" "); }
 
@@ -187,25 +398,25 @@ function drawDrive() {
   const d = state.drawing, svg = $("#drive");
   if (!d) return;
   svg.innerHTML = "";
-  const f = d.frames, k = state.frame;
+  const f = d.frames, n = f.wg_angle_deg.length;
+  // the drive repeats every WG revolution (only the ring has turned on): the frame of a ring angle
+  // is that of its WG angle modulo 360 deg, and the ring is turned by the ring angle itself
+  const ringDeg = markerRingDeg(), wgDeg = ringDeg * d.signed_ratio;
+  const k = ((Math.round((((wgDeg % 360) + 360) % 360) / 360 * n)) % n + n) % n;
   let R = 0;
   for (const p of d.ring_profile) R = Math.max(R, Math.hypot(p[0], p[1]));
   const L = R * 1.12;
   svg.setAttribute("viewBox", `${-L} ${-L} ${2 * L} ${2 * L}`);
   const root = el("g", { transform: "scale(1,-1)" }, svg);   // model frame: y up, angles counter-clockwise
   const sw = L / 300;
-  // ring (turned by the ring angle), with a body marker on its x axis
-  const ring = el("g", { transform: `rotate(${f.ring_angle_deg[k]})`, id: "ring" }, root);
+  const ring = el("g", { transform: `rotate(${ringDeg.toFixed(4)})`, id: "ring" }, root);
   el("circle", { r: R * 1.08, fill: "#f7dcdc", stroke: "none" }, ring);
   el("polygon", { points: polyPoints(d.ring_profile), fill: "#fcfcfd", stroke: "#d62728", "stroke-width": 2 * sw }, ring);
   el("line", { x1: R * 1.0, y1: 0, x2: R * 1.08, y2: 0, stroke: "#d62728", "stroke-width": 5 * sw }, ring);
-  // distribution circle
   el("circle", { r: d.distribution_radius, fill: "none", stroke: "#999", "stroke-dasharray": `${4 * sw} ${4 * sw}`, "stroke-width": sw }, root);
-  // wave generator (turned by the WG angle), with a body marker
   const wg = el("g", { transform: `rotate(${f.wg_angle_deg[k]})`, id: "wg" }, root);
   el("polygon", { points: polyPoints(d.wg_profile), fill: "#d5e5f3", stroke: "#1f77b4", "stroke-width": 2 * sw }, wg);
   el("line", { x1: 0, y1: 0, x2: d.distribution_radius * 0.5, y2: 0, stroke: "#1f77b4", "stroke-width": 3 * sw }, wg);
-  // rods, rollers, contact points
   const r = d.roller_radius;
   for (let j = 0; j < d.movable_teeth; j++) {
     const o1 = f.O1[k][j], o2 = f.O2[k][j], lift = f.lift[k][j];
@@ -216,9 +427,15 @@ function drawDrive() {
     el("circle", { cx: f.N[k][j][0], cy: f.N[k][j][1], r: 2.5 * sw, fill: "#d62728" }, root);
   }
   el("path", { d: `M ${-4 * sw * 3} 0 H ${4 * sw * 3} M 0 ${-4 * sw * 3} V ${4 * sw * 3}`, stroke: "#000", "stroke-width": sw }, root);
-  $("#angle-label").textContent = `WG ${f.wg_angle_deg[k].toFixed(0)} deg, ring ${f.ring_angle_deg[k].toFixed(2)} deg`;
-  $("#wg-angle").value = k;
-  drawTE();  // moves the marker
+  $("#angle-label").textContent = `WG ${wgDeg.toFixed(1)} deg, ring ${ringDeg.toFixed(2)} deg`;
+  $("#wg-angle").value = state.pos;
+  moveMarker(ringDeg);
+}
+
+function moveMarker(x) {
+  const gd = $("#te-chart");
+  if (!gd.data || !gd.layout) return;
+  Plotly.relayout(gd, { "shapes[0].x0": x, "shapes[0].x1": x });
 }
 
 function togglePlay() {
@@ -227,124 +444,85 @@ function togglePlay() {
   b.innerHTML = "&#10074;&#10074; pause";
   state.playing = setInterval(() => {
     if (!state.drawing) return;
-    state.frame = (state.frame + 1) % state.drawing.frames.wg_angle_deg.length;
+    state.pos = (state.pos + 1) % ANIM_STEPS;
     drawDrive();
   }, 1000 / FPS);
 }
 
-// ---------------------------------------------------------------- charts
-function niceTicks(lo, hi, n = 6) {
-  if (!(hi > lo)) { hi = lo + 1; lo = lo - 1; }
-  const raw = (hi - lo) / n, mag = Math.pow(10, Math.floor(Math.log10(raw)));
-  const step = [1, 2, 2.5, 5, 10].map((m) => m * mag).find((s) => s >= raw);
-  const ticks = [];
-  for (let t = Math.ceil(lo / step) * step; t <= hi + 1e-9 * step; t += step) ticks.push(Math.abs(t) < step * 1e-9 ? 0 : t);
-  return ticks;
-}
-
-function lineChart(svg, series, opts) {
-  svg.innerHTML = "";
-  const W = 720, H = +svg.getAttribute("viewBox").split(" ")[3], m = { l: 62, r: 12, t: 12, b: 40 };
-  let xlo = Infinity, xhi = -Infinity, ylo = Infinity, yhi = -Infinity;
-  for (const s of series) {
-    for (let i = 0; i < s.x.length; i++) {
-      const y = s.y[i];
-      xlo = Math.min(xlo, s.x[i]); xhi = Math.max(xhi, s.x[i]);
-      if (y !== null && Number.isFinite(y)) { ylo = Math.min(ylo, y); yhi = Math.max(yhi, y); }
-    }
-  }
-  if (!Number.isFinite(xlo)) { xlo = 0; xhi = 1; }
-  if (!Number.isFinite(ylo)) { ylo = -1; yhi = 1; }
-  const pad = (yhi - ylo) * 0.06 || 1; ylo -= pad; yhi += pad;
-  const sx = (x) => m.l + (x - xlo) / (xhi - xlo || 1) * (W - m.l - m.r);
-  const sy = (y) => H - m.b - (y - ylo) / (yhi - ylo) * (H - m.t - m.b);
-  for (const t of niceTicks(ylo, yhi)) {
-    el("line", { x1: m.l, x2: W - m.r, y1: sy(t), y2: sy(t), class: "grid" }, svg);
-    el("text", { x: m.l - 6, y: sy(t) + 4, "text-anchor": "end" }, svg).textContent = fmt(t);
-  }
-  for (const t of niceTicks(xlo, xhi, 8)) {
-    el("line", { x1: sx(t), x2: sx(t), y1: m.t, y2: H - m.b, class: "grid" }, svg);
-    el("text", { x: sx(t), y: H - m.b + 15, "text-anchor": "middle" }, svg).textContent = fmt(t);
-  }
-  el("rect", { x: m.l, y: m.t, width: W - m.l - m.r, height: H - m.t - m.b, fill: "none", class: "axis" }, svg);
-  if (ylo < 0 && yhi > 0) el("line", { x1: m.l, x2: W - m.r, y1: sy(0), y2: sy(0), stroke: "#999" }, svg);
-  el("text", { x: (m.l + W - m.r) / 2, y: H - 6, "text-anchor": "middle" }, svg).textContent = opts.xlabel;
-  el("text", { x: 14, y: (m.t + H - m.b) / 2, "text-anchor": "middle", transform: `rotate(-90 14 ${(m.t + H - m.b) / 2})` }, svg).textContent = opts.ylabel;
-  series.forEach((s, k) => {
-    let d = "", pen = false;
-    for (let i = 0; i < s.x.length; i++) {
-      const y = s.y[i];
-      if (y === null || !Number.isFinite(y)) { pen = false; continue; }   // masked point: a gap, never a number
-      d += `${pen ? "L" : "M"}${sx(s.x[i]).toFixed(1)},${sy(y).toFixed(1)}`;
-      pen = true;
-    }
-    const colour = s.colour || COLOURS[k % COLOURS.length];
-    el("path", { d, fill: "none", stroke: colour, "stroke-width": s.width || 1.2, "data-name": s.name, class: "curve" }, svg);
-  });
-  if (opts.legend) {  // HTML legend under the chart: wraps, never overlaps the curves
-    opts.legend.innerHTML = "";
-    series.forEach((s, k) => {
-      const item = document.createElement("span");
-      item.className = "item";
-      const sw = document.createElement("span");
-      sw.className = "sw";
-      sw.style.background = s.colour || COLOURS[k % COLOURS.length];
-      item.append(sw, document.createTextNode(s.label));
-      opts.legend.appendChild(item);
-    });
-  }
-  if (opts.marker !== undefined && opts.marker >= xlo && opts.marker <= xhi)
-    el("line", { x1: sx(opts.marker), x2: sx(opts.marker), y1: m.t, y2: H - m.b, stroke: "#000", "stroke-dasharray": "3 3", id: "marker" }, svg);
-  return { sx, sy };
+// ---------------------------------------------------------------- charts (Plotly)
+function baseLayout(xtitle, ytitle, extra = {}) {
+  return {
+    font: FONT, margin: { l: 70, r: 20, t: 20, b: 40 }, hovermode: "x unified",
+    xaxis: { title: { text: xtitle, standoff: 6 }, zeroline: false, showspikes: true, automargin: true },
+    yaxis: { title: { text: ytitle }, zeroline: true, zerolinecolor: "#bbb", exponentformat: "power" },
+    legend: { orientation: "h", y: -0.22, yanchor: "top" }, ...extra,
+  };
 }
 
 function drawTE() {
-  const te = state.te, svg = $("#te-chart");
+  const te = state.te, gd = $("#te-chart");
   if (!te) return;
   $("#te-message").textContent = te.message || "";
-  const series = te.curves.map((c, k) => ({
-    ...c, colour: c.name === "combined" ? "#000" : COLOURS[k % COLOURS.length], width: c.name === "combined" ? 1.8 : 1.0,
+  const traces = te.curves.map((c, k) => ({
+    x: c.x, y: c.y, type: "scattergl", mode: "lines", name: c.label + (c.below_resolution ? " (0: below resolution)" : ""),
+    meta: c.name, line: { color: c.name === "combined" ? "#000" : COLOURS[k % COLOURS.length], width: c.name === "combined" ? 2.2 : 1.3 },
+    hovertemplate: "%{y:.4~g} arcsec<extra>%{fullData.name}</extra>", connectgaps: false,
   }));
-  const marker = state.drawing ? state.drawing.frames.ring_angle_deg[state.frame] : undefined;
-  lineChart(svg, series, { xlabel: "ring angle [deg]", ylabel: "TE [arcsec]", marker, legend: $("#te-legend") });
-  table($("#te-table"), ["error", "max |TE| [arcsec]", "peak-to-peak [arcsec]"],
-    te.table.map((r) => [r.name, arcsec(r.max_abs_arcsec), arcsec(r.peak_to_peak_arcsec)]));
+  const range = viewRange();
+  state.animRange = range;
+  const layout = baseLayout("ring angle [deg]", "TE [arcsec]", {
+    xaxis: { title: { text: "ring angle [deg]", standoff: 6 }, range, zeroline: false, hoverformat: ".3f", ticksuffix: "°", automargin: true },
+    shapes: [{ type: "line", xref: "x", yref: "paper", x0: markerRingDeg(), x1: markerRingDeg(), y0: 0, y1: 1, line: { dash: "dash", color: "#444", width: 1 } }],
+    uirevision: "te",
+  });
+  Plotly.react(gd, traces, layout, PLOT_CONFIG);
 }
 
-function histogram(svg, counts, edges, marks) {
-  svg.innerHTML = "";
-  const W = 720, H = +svg.getAttribute("viewBox").split(" ")[3], m = { l: 62, r: 12, t: 12, b: 40 };
-  const lo = edges[0], hi = edges[edges.length - 1], top = Math.max(...counts, 1);
-  const sx = (x) => m.l + (x - lo) / (hi - lo || 1) * (W - m.l - m.r);
-  const sy = (y) => H - m.b - y / top * (H - m.t - m.b);
-  for (const t of niceTicks(0, top, 4)) {
-    el("line", { x1: m.l, x2: W - m.r, y1: sy(t), y2: sy(t), class: "grid" }, svg);
-    el("text", { x: m.l - 6, y: sy(t) + 4, "text-anchor": "end" }, svg).textContent = fmt(t);
-  }
-  for (const t of niceTicks(lo, hi, 8)) el("text", { x: sx(t), y: H - m.b + 15, "text-anchor": "middle" }, svg).textContent = fmt(t);
-  counts.forEach((c, i) => el("rect", { x: sx(edges[i]), y: sy(c), width: Math.max(0.5, sx(edges[i + 1]) - sx(edges[i]) - 1), height: sy(0) - sy(c), fill: "#4c72b0", class: "bar" }, svg));
-  el("rect", { x: m.l, y: m.t, width: W - m.l - m.r, height: H - m.t - m.b, fill: "none", class: "axis" }, svg);
-  let k = 1;
-  for (const [label, x] of Object.entries(marks)) {
-    el("line", { x1: sx(x), x2: sx(x), y1: m.t, y2: H - m.b, stroke: COLOURS[k], "stroke-width": 1.5 }, svg);
-    el("text", { x: sx(x) + 4, y: m.t + 14 * k, fill: COLOURS[k] }, svg).textContent = `${label} ${fmt(x)}"`;
-    k++;
-  }
-  el("text", { x: (m.l + W - m.r) / 2, y: H - 6, "text-anchor": "middle" }, svg).textContent = "peak-to-peak TE [arcsec]";
-  el("text", { x: 14, y: (m.t + H - m.b) / 2, "text-anchor": "middle", transform: `rotate(-90 14 ${(m.t + H - m.b) / 2})` }, svg).textContent = "assemblies";
+function setRange(name) {
+  state.range = name;
+  for (const b of document.querySelectorAll("[data-range]")) b.classList.toggle("active", b.dataset.range === name);
+  const gd = $("#te-chart");
+  const sp = spans()[name], x0 = 0;
+  state.animRange = [x0, x0 + sp];
+  if (gd.layout) Plotly.relayout(gd, { "xaxis.range": [x0, x0 + sp] });
+  state.pos = 0;
+  drawDrive();
+}
+
+function drawSpectrum() {
+  const sp = state.te && state.te.spectrum, gd = $("#spectrum-chart");
+  if (!sp) { Plotly.purge(gd); gd.textContent = "no spectrum (no combined TE over a full ring revolution)"; return; }
+  gd.textContent = "";
+  const top = sp.max_significant_order ? Math.min(sp.orders.length, Math.ceil(sp.max_significant_order * 1.1) + 1) : 60;
+  Plotly.react(gd, [{ x: sp.orders, y: sp.amplitude_arcsec, type: "bar", name: "order amplitude", marker: { color: "#1f77b4" },
+    hovertemplate: "order %{x}: %{y:.4~g} arcsec<extra></extra>" }],
+  baseLayout("order [per ring revolution]", "amplitude [arcsec]", { hovermode: "closest", xaxis: { title: { text: "order [per ring revolution]" }, range: [0, top] }, uirevision: "sp" }), PLOT_CONFIG);
+}
+
+function teTable() {
+  const te = state.te;
+  table($("#te-table"), ["error (as in the legend)", "mean offset [arcsec]", "peak-to-peak [arcsec]", "max |TE| [arcsec]", "rms [arcsec]"],
+    te.table.map((r) => [r.label, r.mean_arcsec, r.peak_to_peak_arcsec, r.max_abs_arcsec, r.rms_arcsec]));
+  $("#te-resolution").textContent = `Values below ${te.resolution_arcsec} arcsec (round-off of cancelling terms) are shown as 0. `
+    + `Model ${te.options.model}, ${te.options.combine}. Mean offset: a constant lag of the output (e.g. a rod-length error); peak-to-peak: the variation.`;
 }
 
 // ---------------------------------------------------------------- the study
 async function runStudy() {
-  clearErrors((f) => f && (f.startsWith("tolerances") || f.startsWith("options.samples") || f.startsWith("options.seed")));
-  const b = body({ samples: val("options.samples"), seed: val("options.seed") });
-  b.options.combine = b.options.combine === "single" ? "loaded" : b.options.combine;
+  clearErrors((f) => f && (f.startsWith("tolerances") || f.startsWith("options.samples") || f.startsWith("options.seed") || f.startsWith("options.spec") || f.startsWith("options.confidence") || f.startsWith("options.study")));
+  let b;
+  try { b = body(studyOptions()); } catch (e) { showError(e.field, e.message); return; }
+  $("#study-run").disabled = true;
+  $("#study-progress").removeAttribute("value");   // indeterminate until the first chunk reports
+  $("#study-status").textContent = `starting: 0 / ${b.options.samples} assemblies (${b.options.model}, ${b.options.study_combine})`;
+  showTab("tab-study");
   try {
-    const job = await api("/api/study", b);
-    state.job = job.id;
-    $("#study-run").disabled = true; $("#study-cancel").disabled = false;
+    const job = await api("/api/study/full", b);
+    state.job = job.id; state.jobKey = keys().study;
+    $("#study-cancel").disabled = false;
     pollStudy();
   } catch (e) {
+    $("#study-run").disabled = false; $("#study-progress").value = 0; $("#study-status").textContent = "";
     if (e instanceof ApiError) showError(e.data.field, e.data.message, "tolerances"); else showGlobal(e.message);
   }
 }
@@ -354,10 +532,11 @@ async function pollStudy() {
   let s;
   try { s = await api(`/api/study/${state.job}`, undefined, { method: "GET" }); }
   catch (e) { showError(null, e.message, "tolerances"); endStudy(); return; }
-  $("#study-progress").value = s.progress;
-  $("#study-status").textContent = `${s.state}: ${s.done} / ${s.total} assemblies${s.message ? " - " + s.message : ""}`;
+  if (s.done > 0 || s.state !== "running") $("#study-progress").value = s.progress;
+  const elapsed = s.elapsed_s ? `, ${s.elapsed_s.toFixed(1)} s` : "";
+  $("#study-status").textContent = `${s.state}: ${s.done} / ${s.total} assemblies${elapsed}${s.message ? " - " + s.message : ""}`;
   if (s.state === "running") { setTimeout(pollStudy, POLL_MS); return; }
-  if (s.state === "done") showStudy(s.result);
+  if (s.state === "done") { showStudy(s.result); state.shownStudy = s.id; $("#study-panel").dataset.key = state.jobKey; markStale(); }
   if (s.state === "error") showError(null, s.message, "tolerances");
   endStudy();
 }
@@ -366,17 +545,83 @@ function endStudy() { state.job = null; $("#study-run").disabled = false; $("#st
 
 async function cancelStudy() {
   if (!state.job) return;
-  const id = state.job;
-  try { await api(`/api/study/${id}/cancel`, {}); } catch (e) { showGlobal(e.message); }
+  try { await api(`/api/study/${state.job}/cancel`, {}); } catch (e) { showGlobal(e.message); }
 }
 
+const pct = (x) => `${(100 * x).toFixed(2)} %`;
+const ci = (v) => (v ? `${fmt(v[0])} ... ${fmt(v[1])}` : "");
+
 function showStudy(r) {
-  histogram($("#study-chart"), r.histogram.counts, r.histogram.edges, { p95: r.p95_arcsec, p99: r.p99_arcsec });
-  table($("#study-table"), ["metric [arcsec]", "mean", "std", "p50", "p95", "p99"],
-    r.table.map((x) => [x.metric, x.mean, x.std, x.p50, x.p95, x.p99]));
+  const gd = $("#study-chart"), e = r.histogram.edges, mids = r.histogram.counts.map((_, i) => (e[i] + e[i + 1]) / 2);
+  const shapes = [], ann = [];
+  const mark = (x, label, colour) => {
+    shapes.push({ type: "line", x0: x, x1: x, yref: "paper", y0: 0, y1: 1, line: { color: colour, width: 2, dash: label === "budget" ? "solid" : "dash" } });
+    ann.push({ x, y: 1, yref: "paper", text: `${label} ${fmt(x)}"`, showarrow: false, xanchor: "left", font: { color: colour, size: 12 } });
+  };
+  mark(r.p95_arcsec, "p95", "#ff7f0e"); mark(r.p99_arcsec, "p99", "#2ca02c");
+  if (r.spec_arcsec) mark(r.spec_arcsec, "budget", "#d62728");
+  Plotly.react(gd, [{ x: mids, y: r.histogram.counts, type: "bar", width: e[1] - e[0], name: "assemblies", marker: { color: "#4c72b0" },
+    hovertemplate: "%{y} assemblies at %{x:.4~g} arcsec<extra></extra>" }],
+  baseLayout("peak-to-peak TE [arcsec]", "assemblies", { hovermode: "closest", shapes, annotations: ann, bargap: 0.02 }), PLOT_CONFIG);
+  const c = `${Math.round(100 * r.confidence)} % interval`;
+  table($("#study-table"), ["metric [arcsec]", "mean", `mean ${c}`, "std", "p50", `p50 ${c}`, "p95", `p95 ${c}`, "p99", `p99 ${c}`],
+    r.table.map((x) => [x.metric.replace("_", "-"), x.mean, ci(x.mean_ci), x.std, x.p50, ci(x.p50_ci), x.p95, ci(x.p95_ci), x.p99, ci(x.p99_ci)]));
   const cap = document.createElement("caption");
-  cap.textContent = `${r.samples} assemblies, seed ${r.seed}, ${r.model}, ${r.combine}` + (r.jam_fraction ? `, ${(100 * r.jam_fraction).toFixed(2)} % jam` : "");
+  cap.textContent = `${r.samples} assemblies, seed ${r.seed}, model ${r.model}, ${r.combine}`;
   $("#study-table").prepend(cap);
+  const y = $("#study-yield");
+  y.textContent = r.yield === null || r.yield === undefined ? "Give a TE budget to see the yield."
+    : `Yield ${pct(r.yield)} of the drives within ${fmt(r.spec_arcsec)} arcsec peak-to-peak (${c} ${pct(r.yield_ci[0])} ... ${pct(r.yield_ci[1])}).`;
+  $("#study-jam").textContent = r.jam_fraction
+    ? `${pct(r.jam_fraction)} of the assemblies jam: in the rigid model every tooth is rigid, and where the errors make two teeth demand different output angles the drive cannot turn without deforming a part. A real drive takes this up by contact deflection or needs preload; the loaded model shares it among the teeth.`
+    : (r.combine === "rigid" ? "No assembly jams." : "");
+}
+
+async function runSensitivity() {
+  clearErrors((f) => f && f.startsWith("tolerances"));
+  const btn = $("#sens-run"); btn.disabled = true; setStatus("computing the Sobol indices...");
+  showTab("tab-study");
+  try {
+    const b = body(studyOptions());
+    const r = await api("/api/sensitivity", b);
+    Plotly.react($("#sens-chart"), [
+      { x: r.indices.map((i) => i.label), y: r.indices.map((i) => i.S1), error_y: { type: "data", array: r.indices.map((i) => i.S1_conf) }, type: "bar", name: "S1 (alone)", hovertemplate: "S1 %{y:.3f}<extra></extra>" },
+      { x: r.indices.map((i) => i.label), y: r.indices.map((i) => i.ST), error_y: { type: "data", array: r.indices.map((i) => i.ST_conf) }, type: "bar", name: "ST (with interactions)", hovertemplate: "ST %{y:.3f}<extra></extra>" },
+    ], baseLayout("error group", "Sobol index [-]", { barmode: "group", hovermode: "x unified" }), PLOT_CONFIG);
+    table($("#sens-table"), ["error group", "S1", "S1 +-", "ST", "ST +-"], r.indices.map((i) => [i.label, i.S1, i.S1_conf, i.ST, i.ST_conf]));
+    const cap = document.createElement("caption");
+    cap.textContent = `${r.samples} base samples, ${r.evaluations} evaluations, ${r.model}, ${r.combine}; indices below ${r.resolution} shown as 0; ${r.note}`;
+    $("#sens-table").prepend(cap);
+    stamp("#sens-panel", "study");
+    setStatus("up to date");
+  } catch (e) { if (e instanceof ApiError) showError(e.data.field, e.data.message, "tolerances"); else showGlobal(e.message); setStatus("input needs attention"); }
+  finally { btn.disabled = false; }
+}
+
+async function runAllocation() {
+  clearErrors((f) => f && (f.startsWith("tolerances") || f.startsWith("options.spec") || f.startsWith("options.yield")));
+  const btn = $("#alloc-run"); btn.disabled = true; setStatus("allocating tolerances...");
+  showTab("tab-study");
+  try {
+    const r = await api("/api/allocate", body(studyOptions()));
+    state.alloc = r;
+    table($("#alloc-table"), ["error group", "tolerance now [mm]", "allocated [mm]", "cost factor"],
+      r.rows.map((x) => [x.label, x.initial_mm, x.allocated_mm, x.cost_factor]));
+    $("#alloc-summary").textContent = `Budget ${fmt(r.spec_arcsec)} arcsec at ${pct(r.yield_target)} yield: cost ${fmt(r.initial_cost)} -> ${fmt(r.cost)}; `
+      + `verified yield ${pct(r.verified_yield)} (interval ${pct(r.verified_yield_ci[0])} ... ${pct(r.verified_yield_ci[1])}, ${r.verify_samples} fresh assemblies). `
+      + (r.success ? "" : "The budget cannot be met within the bounds: the tightest tolerances are shown. ")
+      + (r.at_upper_bound.length ? `At their loosest bound (the TE barely depends on them): ${r.at_upper_bound.join(", ")}.` : "");
+    $("#alloc-apply").disabled = false;
+    stamp("#alloc-panel", "study");
+    setStatus("up to date");
+  } catch (e) { if (e instanceof ApiError) showError(e.data.field, e.data.message, "tolerances"); else showGlobal(e.message); setStatus("input needs attention"); }
+  finally { btn.disabled = false; }
+}
+
+function applyAllocation() {
+  if (!state.alloc) return;
+  for (const x of state.alloc.rows) setVal(`tolerances.${x.group}.tolerance`, +x.allocated_mm.toPrecision(4));
+  onEdit();
 }
 
 // ---------------------------------------------------------------- rig
@@ -387,11 +632,17 @@ async function uploadRig() {
   const fd = new FormData();
   fd.append("file", file);
   fd.append("config", JSON.stringify(body()));
+  const mapping = {};
+  for (const k of ["time_col", "input_col", "output_col", "input_lines", "output_lines", "counts_per_line"]) mapping[k] = val(`rig.${k}`);
+  fd.append("mapping", JSON.stringify(mapping));
   setStatus("analysing the recording...");
+  showTab("tab-rig");
   try {
-    const r = await api("/api/rig", fd);
+    const r = await api("/api/rig/mapped", fd);
     state.rigId = r.id;
-    lineChart($("#rig-chart"), r.curves.map((c, k) => ({ ...c, colour: k ? "#d62728" : "#000" })), { xlabel: "ring angle [deg]", ylabel: "TE [arcsec]", legend: $("#rig-legend") });
+    Plotly.react($("#rig-chart"), r.curves.map((c, k) => ({ x: c.x, y: c.y, type: "scattergl", mode: "lines", name: c.label, meta: c.name,
+      line: { color: k ? "#d62728" : "#000", width: 1.5 }, hovertemplate: "%{y:.4~g} arcsec<extra>%{fullData.name}</extra>" })),
+    baseLayout("ring angle [deg]", "TE [arcsec]"), PLOT_CONFIG);
     const s = r.summary;
     table($("#rig-table"), ["quantity", "value"], [
       ["file", s.source], ["samples", s.samples], ["duration [s]", s.duration_s], ["input speed [r/min]", s.input_speed_rpm],
@@ -403,29 +654,96 @@ async function uploadRig() {
       ...((s.data && s.data.repairs) || []).map((x) => ["data repair", x]),
     ]);
     $("#rig-hint").textContent = r.message || "";
+    stamp("#rig-panel", "te");
     setStatus("up to date");
   } catch (e) {
-    if (e instanceof ApiError) showError(e.data.field || "rig.file", e.data.message, "rig.file"); else showGlobal(e.message);
+    if (e instanceof ApiError) { showError(e.data.field || "rig.file", e.data.message, "rig.file"); if (e.data.field === "rig.mapping") $("#rig-mapping").open = true; }
+    else showGlobal(e.message);
     setStatus("recording rejected");
   }
 }
 
-// ---------------------------------------------------------------- downloads
-async function download(path, filename, extra = {}) {
-  clearErrors((f) => f && f.startsWith("download"));
-  const b = { ...body(), ...extra };
+// ---------------------------------------------------------------- paper figures
+async function runPaper() {
+  const btn = $("#paper-run"); btn.disabled = true; setStatus("computing the paper's figures...");
   try {
+    const r = await api("/api/paper", body());
+    const box = $("#paper-charts"); box.innerHTML = "";
+    for (const f of r.figures) {
+      const div = document.createElement("div"); div.className = "chart paper"; box.appendChild(div);
+      const shapes = [];
+      if (f.stated_max_arcsec) for (const s of [1, -1]) shapes.push({ type: "line", xref: "paper", x0: 0, x1: 1, y0: s * f.stated_max_arcsec, y1: s * f.stated_max_arcsec, line: { dash: "dash", color: "#d62728" } });
+      const traces = f.curves.map((c, k) => ({ x: c.x, y: c.y, type: "scattergl", mode: "lines", name: c.label, line: { color: k ? "#1f77b4" : "#000", width: 1.4 }, hovertemplate: "%{y:.4~g} arcsec<extra>%{fullData.name}</extra>" }));
+      if (f.stated_max_arcsec) traces.push({ x: [null], y: [null], mode: "lines", name: `paper states max |TE| ${fmt(f.stated_max_arcsec)}"`, line: { dash: "dash", color: "#d62728" } });
+      Plotly.react(div, traces, baseLayout("ring angle [deg]", "TE [arcsec]", { title: { text: f.title, font: { size: 13 } }, margin: { l: 60, r: 10, t: 36, b: 40 }, shapes, legend: { orientation: "h", y: -0.3 } }), PLOT_CONFIG);
+    }
+    stamp("#paper-panel", "design");
+    setStatus("up to date");
+  } catch (e) { if (e instanceof ApiError) showError(e.data.field, e.data.message); else showGlobal(e.message); }
+  finally { btn.disabled = false; }
+}
+
+// ---------------------------------------------------------------- downloads and config files
+function saveBlob(blob, filename) {
+  const a = document.createElement("a");
+  a.href = URL.createObjectURL(blob);
+  a.download = filename;
+  document.body.appendChild(a);
+  a.click();
+  setTimeout(() => { URL.revokeObjectURL(a.href); a.remove(); }, 1000);
+}
+
+async function download(path, filename, extra = {}, slot = "download") {
+  clearErrors((f) => f && f.startsWith(slot));
+  try {
+    const b = { ...body(), ...extra };
     const r = await api(path, b, { raw: true });
-    const blob = await r.blob();
-    const a = document.createElement("a");
-    a.href = URL.createObjectURL(blob);
-    a.download = filename;
-    document.body.appendChild(a);
-    a.click();
-    setTimeout(() => { URL.revokeObjectURL(a.href); a.remove(); }, 1000);
+    saveBlob(await r.blob(), filename);
+    return true;
   } catch (e) {
-    if (e instanceof ApiError) showError(e.data.field, e.data.message, "download"); else showGlobal(e.message);
+    if (e instanceof ApiError || e instanceof FieldError) showError(e.data ? e.data.field : e.field, e.message, slot); else showGlobal(e.message);
+    return false;
   }
+}
+
+async function downloadReport() {
+  const btn = $("#download-report"), st = $("#report-status");
+  btn.disabled = true;
+  const t0 = performance.now();
+  const usesStudy = state.shownStudy && !$("#study-panel").classList.contains("stale");
+  const what = usesStudy ? "with the study shown" : `with a new study of ${val("options.samples") || 2000} assemblies`;
+  const tick = () => { st.textContent = `building the report ${what}... ${((performance.now() - t0) / 1000).toFixed(1)} s`; };
+  tick();
+  const timer = setInterval(tick, 200);
+  const extra = state.rigId ? { rig_id: state.rigId } : {};
+  let ok;
+  if (usesStudy) ok = await download(`/api/study/${state.shownStudy}/report`, "swingdrive_report.html", extra);
+  else ok = await download("/api/report", "swingdrive_report.html", { ...extra, options: { ...body().options, samples: val("options.samples") || "2000", seed: val("options.seed") || "0" } });
+  clearInterval(timer);
+  st.textContent = ok ? `report written in ${((performance.now() - t0) / 1000).toFixed(1)} s (${what})` : "";
+  btn.disabled = false;
+}
+
+async function loadConfigFile() {
+  clearErrors((f) => f && f.startsWith("config"));
+  const file = $("#config-file").files[0];
+  if (!file) return;
+  const fd = new FormData();
+  fd.append("file", file);
+  try {
+    const t = await api("/api/config/load", fd);
+    fillTables(t);
+    setStatus(`loaded ${t.name}`);
+    onEdit();
+  } catch (e) { if (e instanceof ApiError) showError(null, e.data.message, "config"); else showGlobal(e.message); }
+  $("#config-file").value = "";
+}
+
+// ---------------------------------------------------------------- tabs
+function showTab(id) {
+  for (const b of document.querySelectorAll("[data-tab]")) b.classList.toggle("active", b.dataset.tab === id);
+  for (const t of document.querySelectorAll(".tab")) t.classList.toggle("active", t.id === id);
+  for (const gd of document.querySelectorAll(`#${id} .js-plotly-plot`)) Plotly.Plots.resize(gd);
 }
 
 // ---------------------------------------------------------------- start
@@ -437,27 +755,40 @@ async function init() {
     const s = byName(`design.${name}`);
     for (const c of choices) { const o = document.createElement("option"); o.textContent = c; s.appendChild(o); }
   }
-  fill("design", d.design);
-  fill("errors", d.errors);
+  fillTables({ design: d.design, errors: d.errors, tolerances: d.tolerances || {} });
   state.paperErrors = d.errors;
-  for (const [g, t] of Object.entries(d.tolerances || {})) { const e = byName(`tolerances.${g}.tolerance`); if (e) e.value = t.tolerance; }
-  if (!d.features.study) { $("#study-run").disabled = true; $("#study-status").textContent = "tolerance analysis not installed"; }
+  loadUrl();
+  if (!d.features.study) { for (const id of ["#study-run", "#sens-run", "#alloc-run"]) $(id).disabled = true; $("#study-status").textContent = "tolerance analysis not installed"; }
   if (!d.features.rig) { $("#rig-upload").disabled = true; }
-  for (const e of document.querySelectorAll('[name^="design."], [name^="errors."], [name^="options."]')) {
-    if (e.name === "options.samples" || e.name === "options.seed") continue;
-    e.addEventListener("input", scheduleUpdate);
-    e.addEventListener("change", scheduleUpdate);
+  if (d.features.load) { $("#tab-load-button").hidden = false; }
+  for (const e of document.querySelectorAll('[name^="design."], [name^="errors."], [name="options.model"], [name="options.combine"], [name="options.tooth"]')) {
+    e.addEventListener("input", onEdit);
+    e.addEventListener("change", onEdit);
   }
-  $("#errors-paper").addEventListener("click", () => { fill("errors", state.paperErrors); update(); });
-  $("#errors-zero").addEventListener("click", () => { for (const e of document.querySelectorAll('[name^="errors."]')) e.value = ""; update(); });
+  for (const e of document.querySelectorAll('[name^="tolerances."], [name="options.samples"], [name="options.seed"], [name="options.spec"], [name="options.confidence"], [name="options.yield_target"], [name="options.study_combine"]')) {
+    e.addEventListener("input", () => { markStale(); saveUrl(); });
+    e.addEventListener("change", () => { markStale(); saveUrl(); });
+  }
+  $("#errors-paper").addEventListener("click", () => { fillTables({ errors: state.paperErrors }); onEdit(); });
+  $("#errors-zero").addEventListener("click", () => { fillTables({ errors: {} }); onEdit(); });
   $("#play").addEventListener("click", togglePlay);
-  $("#wg-angle").addEventListener("input", (ev) => { state.frame = +ev.target.value; drawDrive(); });
+  $("#wg-angle").addEventListener("input", (ev) => { state.pos = +ev.target.value; drawDrive(); });
+  for (const b of document.querySelectorAll("[data-range]")) b.addEventListener("click", () => setRange(b.dataset.range));
+  for (const b of document.querySelectorAll("[data-tab]")) b.addEventListener("click", () => showTab(b.dataset.tab));
   $("#study-run").addEventListener("click", runStudy);
   $("#study-cancel").addEventListener("click", cancelStudy);
+  $("#sens-run").addEventListener("click", runSensitivity);
+  $("#alloc-run").addEventListener("click", runAllocation);
+  $("#alloc-apply").addEventListener("click", applyAllocation);
   $("#rig-upload").addEventListener("click", uploadRig);
+  $("#paper-run").addEventListener("click", runPaper);
+  $("#config-save").addEventListener("click", () => download("/api/config.toml", "swingdrive.toml", {}, "config"));
+  $("#config-file").addEventListener("change", loadConfigFile);
+  $("#copy-link").addEventListener("click", async () => { saveUrl(); try { await navigator.clipboard.writeText(location.href); setStatus("link copied"); } catch { setStatus("the link is in the address bar"); } });
   $("#download-dxf").addEventListener("click", () => download("/api/profile.dxf", "swingdrive_profiles.dxf"));
   $("#download-csv").addEventListener("click", () => download("/api/profile.csv", "swingdrive_profiles.csv"));
-  $("#download-report").addEventListener("click", () => download("/api/report", "swingdrive_report.html", state.rigId ? { rig_id: state.rigId } : {}));
+  $("#download-report").addEventListener("click", downloadReport);
+  if (window.swingdriveLoad) window.swingdriveLoad.init(state, { api, body, showError, stamp, baseLayout, PLOT_CONFIG, fmt, table });
   await update();
 }
 
