@@ -55,6 +55,7 @@ class ReportOptions:
     samples: int | None = None  # Monte-Carlo assemblies (None: the library default)
     seed: int | None = None
     paper_errors_if_empty: bool = True  # no [errors] -> the paper's study conditions (False: an ideal drive)
+    study: object | None = None  # a ToleranceResult already computed (the web page's study): reported as it is, no rerun
 
 
 # --- small HTML helpers -----------------------------------------------------------------------------

@@ -48,7 +48,11 @@ def tolerance_sections(cfg, opts) -> list:
     samples = opts.samples or REPORT_SAMPLES
     seed = 0 if opts.seed is None else opts.seed
     model, combine = _mc_model(opts), _mc_combine(opts)
-    res = tol.monte_carlo(design, spec, samples=samples, seed=seed, model=model, combine=combine)
+    if getattr(opts, "study", None) is not None:  # the study already run (the web page's): no rerun
+        res = opts.study
+        spec, model, combine = res.spec, res.model, res.combine
+    else:
+        res = tol.monte_carlo(design, spec, samples=samples, seed=seed, model=model, combine=combine)
     out.append(tolerance_section(res, spec, model, combine))
     out.append(sensitivity_section(cfg, spec, opts))
     return out

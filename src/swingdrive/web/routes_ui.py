@@ -42,7 +42,7 @@ from fastapi import APIRouter, Body, File, Form, Request, UploadFile
 from fastapi.responses import FileResponse, JSONResponse, Response
 
 from swingdrive.cli.common import to_jsonable
-from swingdrive.config import loads_config, validate_config
+from swingdrive.config import loads_config, tomllib, validate_config
 from swingdrive.exceptions import ConfigError, SwingdriveError
 from swingdrive.report import data as D
 
@@ -306,6 +306,10 @@ def config_tables(body) -> dict:
         t = getattr(cfg, name)
         if t:
             out[name] = t
+    if isinstance(body, dict) and body.get("load") and D.optional("swingdrive.load", "load_spec_from_table")[0] is not None:
+        _, table = load_spec_of(body)  # validated by the loaded drive's own parser
+        if table:
+            out["load"] = table
     return out
 
 
@@ -332,7 +336,9 @@ async def config_load(file: UploadFile = File(...)):
     except ConfigError as exc:
         raise ConfigError(f"config file {name!r}: {exc}") from None
     validate_config(cfg)
-    return ok({"name": name, "design": cfg.design.to_dict(), "errors": cfg.errors, "tolerances": cfg.tolerances, "rig": cfg.rig})
+    raw = tomllib.loads(text)  # parsed above already: the [load] table as written, for the form
+    return ok({"name": name, "design": cfg.design.to_dict(), "errors": cfg.errors, "tolerances": cfg.tolerances, "rig": cfg.rig,
+               "load": raw.get("load", {})})
 
 
 # --- the full tolerance study ----------------------------------------------------------------------
@@ -515,9 +521,7 @@ def study_report(job_id: str, request: Request, body: Any = Body(None)):
         raise ConfigError(f"rig_id={rig_id!r}: no such uploaded recording (upload it again)")
     work = request.app.state.workdir
     out = work / f"report-{uuid.uuid4().hex[:8]}.html"
-    ro = ReportOptions(samples=job.raw.samples, seed=job.raw.seed, paper_errors_if_empty=False, **o)
-    if "study" in getattr(ReportOptions, "__dataclass_fields__", {}):
-        ro = ReportOptions(samples=job.raw.samples, seed=job.raw.seed, paper_errors_if_empty=False, study=job.raw, **o)
+    ro = ReportOptions(samples=job.raw.samples, seed=job.raw.seed, paper_errors_if_empty=False, study=job.raw, **o)
     build_report(cfg, out, recording=recordings.get(rig_id) if rig_id else None, options=ro)
     data = out.read_bytes()
     out.unlink(missing_ok=True)
@@ -653,3 +657,52 @@ def paper(body: Any = Body(None)):
         figs.append({"group": g, "title": label, "curves": curves,
                      "stated_max_arcsec": None if stated is None else stated * 3600.0})
     return ok({"figures": figs, "claims": PAPER_CLAIMS, "combine": "single"})
+
+
+# --- features and the loaded drive -----------------------------------------------------------------
+
+
+@router.get("/api/features")
+def features():
+    """Optional parts of the library the page can show (the loaded drive, the design rules)."""
+    return {"load": D.optional("swingdrive.load", "datasheet", "load_spec_from_table")[0] is not None,
+            "checks": D.optional("swingdrive.checks", "design_checks")[0] is not None}
+
+
+def load_spec_of(body):
+    """The ``[load]`` table of a request (form text coerced), parsed by :mod:`swingdrive.load`."""
+    from swingdrive.load import load_spec_from_table
+
+    a = _app()
+    t = body.get("load") if isinstance(body, dict) else None
+    t = a.coerce({k: v for k, v in (t or {}).items() if v not in ("", None)}) if isinstance(t, dict) else t
+    return load_spec_from_table(t or {}), (t or {})
+
+
+@router.post("/api/load")
+def loaded_drive(body: Any = Body(None)):
+    """The loaded drive's datasheet (:func:`swingdrive.load.datasheet`): torque-angle curve, load sharing
+    (force per tooth over a ring revolution), contact pressure over the cycle against the allowable."""
+    mod, missing = D.optional("swingdrive.load", "datasheet")
+    if missing:
+        raise ConfigError(f"loaded drive unavailable: {missing.reason}")
+    a = _app()
+    cfg = a.config_of(body)
+    o = a._te_options(a.options_of(body))
+    spec, _ = load_spec_of(body)
+    errors = a._errors_of(cfg)
+    ds = mod.datasheet(cfg.design, spec, errors, model=o["model"])
+    out = ds.to_dict(arrays=True)
+    ring = np.degrees(ds.te_wg_angle / cfg.design.signed_ratio)
+    step = max(1, int(math.ceil(ring.size / 1500)))  # ~1500 points per curve: smooth, light
+    sl = slice(None, None, step)
+    out["cycle"] = {
+        "ring_angle_deg": np.round(ring[sl], 4), "wg_angle_deg": np.round(np.degrees(ds.te_wg_angle[sl]), 4),
+        "force_ring_N": np.round(ds.force_ring_N[sl], 3), "pressure_ring_MPa": np.round(ds.pressure_ring_MPa[sl], 2),
+        "pressure_wg_MPa": np.round(ds.pressure_wg_MPa[sl], 2), "loaded_te_arcsec": np.round(ds.loaded_te_arcsec[sl], 5),
+        "teeth_loaded": ds.teeth_loaded[sl],
+    }
+    out.pop("load_sharing", None)
+    out.pop("loaded_te_arcsec", None)
+    out["teeth"] = int(ds.force_ring_N.shape[1])
+    return ok(out)

@@ -83,6 +83,7 @@ function tolerancesTable() {
   for (const [path, v] of Object.entries(state.locked)) if (path.startsWith("tolerances.")) t[path.slice(11)] = v;
   return t;
 }
+function lockedLoad(t) { for (const [path, v] of Object.entries(state.locked)) if (path.startsWith("load.")) t[path.slice(5)] = v; return t; }
 
 function designTable() {
   const design = {};
@@ -95,9 +96,15 @@ function studyOptions() {
            spec: val("options.spec"), confidence: val("options.confidence"), yield_target: val("options.yield_target") };
 }
 
+function loadTable() {
+  const t = {};
+  for (const e of document.querySelectorAll('[name^="load."]')) if (e.value.trim() !== "") t[e.name.slice(5)] = e.value.trim();
+  return lockedLoad(t);
+}
+
 function body(extra = {}) {
   return {
-    design: designTable(), errors: errorsTable(), tolerances: tolerancesTable(),
+    design: designTable(), errors: errorsTable(), tolerances: tolerancesTable(), load: loadTable(),
     options: { model: val("options.model"), combine: val("options.combine"), tooth: val("options.tooth"), ...extra },
   };
 }
@@ -111,6 +118,7 @@ function keys() {
     design: d,
     te: JSON.stringify([b.design, b.errors, o.model, o.combine, o.tooth]),
     study: JSON.stringify([b.design, b.tolerances, o.model, o.study_combine, o.samples, o.seed, o.spec, o.confidence, o.yield_target]),
+    load: JSON.stringify([b.design, b.errors, o.model, b.load]),
   };
 }
 
@@ -189,6 +197,10 @@ function fillTables(t) {
     }
   }
   if (t.options) for (const [k, v] of Object.entries(t.options)) if (byName(`options.${k}`)) setVal(`options.${k}`, v);
+  if (t.load) {
+    for (const n of document.querySelectorAll('[name^="load."]')) n.value = "";
+    for (const [k, v] of Object.entries(t.load)) { if (byName(`load.${k}`) && isScalar(v)) setVal(`load.${k}`, v); else lock(`load.${k}`, v, "per-part material tables"); }
+  }
   showLocked();
 }
 
@@ -196,7 +208,7 @@ function fillTables(t) {
 function saveUrl() {
   let b;
   try { b = body(studyOptions()); } catch (e) { return; }
-  const s = { design: b.design, errors: b.errors, tolerances: b.tolerances, options: b.options };
+  const s = { design: b.design, errors: b.errors, tolerances: b.tolerances, load: b.load, options: b.options };
   history.replaceState(null, "", "#" + encodeURIComponent(JSON.stringify(s)));
 }
 function loadUrl() {
@@ -339,7 +351,7 @@ function showChecks(checks, source, s) {
     const st = tr.insertCell(); st.textContent = STATUS_TEXT[c.status] || c.status; st.className = `status ${c.status}`;
     const u = c.unit ? ` ${c.unit}` : "";
     tr.insertCell().textContent = c.value === null || c.value === undefined ? "" : fmt(c.value) + u;
-    tr.insertCell().textContent = c.limit === null || c.limit === undefined ? "" : fmt(c.limit) + u;
+    tr.insertCell().textContent = c.limit === null || c.limit === undefined ? "" : (typeof c.limit === "string" ? c.limit : fmt(c.limit) + u);
     tr.insertCell().textContent = c.message || "";
   }
   const worst = checks.some((c) => c.status === "fail") ? "fail" : checks.some((c) => c.status === "warn") ? "warn" : "pass";
@@ -565,7 +577,7 @@ function showStudy(r) {
   baseLayout("peak-to-peak TE [arcsec]", "assemblies", { hovermode: "closest", shapes, annotations: ann, bargap: 0.02 }), PLOT_CONFIG);
   const c = `${Math.round(100 * r.confidence)} % interval`;
   table($("#study-table"), ["metric [arcsec]", "mean", `mean ${c}`, "std", "p50", `p50 ${c}`, "p95", `p95 ${c}`, "p99", `p99 ${c}`],
-    r.table.map((x) => [x.metric.replace("_", "-"), x.mean, ci(x.mean_ci), x.std, x.p50, ci(x.p50_ci), x.p95, ci(x.p95_ci), x.p99, ci(x.p99_ci)]));
+    r.table.map((x) => [x.metric.replace(/_/g, "-"), x.mean, ci(x.mean_ci), x.std, x.p50, ci(x.p50_ci), x.p95, ci(x.p95_ci), x.p99, ci(x.p99_ci)]));
   const cap = document.createElement("caption");
   cap.textContent = `${r.samples} assemblies, seed ${r.seed}, model ${r.model}, ${r.combine}`;
   $("#study-table").prepend(cap);
@@ -587,7 +599,7 @@ async function runSensitivity() {
     Plotly.react($("#sens-chart"), [
       { x: r.indices.map((i) => i.label), y: r.indices.map((i) => i.S1), error_y: { type: "data", array: r.indices.map((i) => i.S1_conf) }, type: "bar", name: "S1 (alone)", hovertemplate: "S1 %{y:.3f}<extra></extra>" },
       { x: r.indices.map((i) => i.label), y: r.indices.map((i) => i.ST), error_y: { type: "data", array: r.indices.map((i) => i.ST_conf) }, type: "bar", name: "ST (with interactions)", hovertemplate: "ST %{y:.3f}<extra></extra>" },
-    ], baseLayout("error group", "Sobol index [-]", { barmode: "group", hovermode: "x unified" }), PLOT_CONFIG);
+    ], baseLayout("error group", "Sobol index [-]", { barmode: "group", hovermode: "x unified", legend: { orientation: "h", y: 1.15 } }), PLOT_CONFIG);
     table($("#sens-table"), ["error group", "S1", "S1 +-", "ST", "ST +-"], r.indices.map((i) => [i.label, i.S1, i.S1_conf, i.ST, i.ST_conf]));
     const cap = document.createElement("caption");
     cap.textContent = `${r.samples} base samples, ${r.evaluations} evaluations, ${r.model}, ${r.combine}; indices below ${r.resolution} shown as 0; ${r.note}`;
@@ -602,9 +614,12 @@ async function runAllocation() {
   clearErrors((f) => f && (f.startsWith("tolerances") || f.startsWith("options.spec") || f.startsWith("options.yield")));
   const btn = $("#alloc-run"); btn.disabled = true; setStatus("allocating tolerances...");
   showTab("tab-study");
+  const t0 = performance.now();
+  const timer = setInterval(() => { $("#alloc-summary").textContent = `allocating (an optimisation over Monte-Carlo samples, then a fresh verification run)... ${((performance.now() - t0) / 1000).toFixed(0)} s`; }, 250);
   try {
     const r = await api("/api/allocate", body(studyOptions()));
     state.alloc = r;
+    clearInterval(timer);
     table($("#alloc-table"), ["error group", "tolerance now [mm]", "allocated [mm]", "cost factor"],
       r.rows.map((x) => [x.label, x.initial_mm, x.allocated_mm, x.cost_factor]));
     $("#alloc-summary").textContent = `Budget ${fmt(r.spec_arcsec)} arcsec at ${pct(r.yield_target)} yield: cost ${fmt(r.initial_cost)} -> ${fmt(r.cost)}; `
@@ -614,8 +629,8 @@ async function runAllocation() {
     $("#alloc-apply").disabled = false;
     stamp("#alloc-panel", "study");
     setStatus("up to date");
-  } catch (e) { if (e instanceof ApiError) showError(e.data.field, e.data.message, "tolerances"); else showGlobal(e.message); setStatus("input needs attention"); }
-  finally { btn.disabled = false; }
+  } catch (e) { $("#alloc-summary").textContent = ""; if (e instanceof ApiError) showError(e.data.field, e.data.message, "tolerances"); else showGlobal(e.message); setStatus("input needs attention"); }
+  finally { clearInterval(timer); btn.disabled = false; }
 }
 
 function applyAllocation() {
@@ -680,6 +695,51 @@ async function runPaper() {
     stamp("#paper-panel", "design");
     setStatus("up to date");
   } catch (e) { if (e instanceof ApiError) showError(e.data.field, e.data.message); else showGlobal(e.message); }
+  finally { btn.disabled = false; }
+}
+
+// ---------------------------------------------------------------- the loaded drive
+async function runLoad() {
+  clearErrors((f) => f && f.startsWith("load"));
+  const btn = $("#load-run"); btn.disabled = true; setStatus("solving the loaded drive...");
+  showTab("tab-load");
+  const k = keys();
+  try {
+    const r = await api("/api/load", body());
+    const c = r.cycle, teeth = r.teeth;
+    $("#load-warnings").innerHTML = "";
+    for (const w of r.warnings || []) { const p = document.createElement("p"); p.className = "warning"; p.textContent = w; $("#load-warnings").appendChild(p); }
+    Plotly.react($("#load-curve"), [{ x: r.curve.map((p) => p.angle_arcmin), y: r.curve.map((p) => p.torque_Nm), mode: "lines+markers", marker: { size: 4 }, name: "torque-angle",
+      hovertemplate: "%{y:.4~g} N·m at %{x:.4~g} arcmin<extra></extra>" }],
+    baseLayout("wind-up of the output [arcmin]", "torque [N·m]", { hovermode: "closest", xaxis: { title: { text: "wind-up of the output [arcmin]" }, zeroline: true } }), PLOT_CONFIG);
+    const share = [];
+    for (let j = 0; j < teeth; j++) share.push({ x: c.ring_angle_deg, y: c.force_ring_N.map((row) => row[j]), type: "scattergl", mode: "lines", name: `tooth ${j}`,
+      line: { width: 1.2, color: COLOURS[j % COLOURS.length] }, hovertemplate: "%{y:.4~g} N<extra>%{fullData.name}</extra>" });
+    Plotly.react($("#load-share"), share, baseLayout("ring angle [deg]", "ring contact force [N]"), PLOT_CONFIG);
+    const maxOf = (rows) => rows.map((row) => Math.max(...row));
+    Plotly.react($("#load-pressure"), [
+      { x: c.ring_angle_deg, y: maxOf(c.pressure_ring_MPa), type: "scattergl", mode: "lines", name: "ring contact (max over teeth)", line: { color: "#d62728" }, hovertemplate: "%{y:.4~g} MPa<extra>%{fullData.name}</extra>" },
+      { x: c.ring_angle_deg, y: maxOf(c.pressure_wg_MPa), type: "scattergl", mode: "lines", name: "WG contact (max over teeth)", line: { color: "#1f77b4" }, hovertemplate: "%{y:.4~g} MPa<extra>%{fullData.name}</extra>" },
+      { x: [c.ring_angle_deg[0], c.ring_angle_deg[c.ring_angle_deg.length - 1]], y: [r.allowable_pressure_MPa, r.allowable_pressure_MPa], mode: "lines", name: `allowable ${fmt(r.allowable_pressure_MPa)} MPa`, line: { dash: "dash", color: "#000" }, hoverinfo: "skip" },
+    ], baseLayout("ring angle [deg]", "Hertz pressure p0 [MPa]"), PLOT_CONFIG);
+    Plotly.react($("#load-te"), [{ x: c.ring_angle_deg, y: c.loaded_te_arcsec, type: "scattergl", mode: "lines", name: `loaded TE at ${fmt(r.load_torque_Nm)} N·m`, line: { color: "#000" },
+      hovertemplate: "%{y:.4~g} arcsec<extra></extra>" }], baseLayout("ring angle [deg]", "TE [arcsec]"), PLOT_CONFIG);
+    const two = (a, b) => `${fmt(a)} / ${fmt(b)}`;
+    table($("#load-table"), ["quantity", "value"], [
+      ["model / contact law", `${r.model} / ${r.contact_law}`], ["output torque [N·m]", r.load_torque_Nm],
+      [`rated torque [N·m] (${r.rated_torque_source === "rated_torque" ? "given" : "= torque capacity"})`, r.rated_torque_Nm],
+      ["torque capacity at the allowable pressure [N·m]", r.torque_capacity_Nm], ["allowable contact pressure [MPa]", r.allowable_pressure_MPa],
+      ["max pressure ring / WG at the output torque [MPa]", two(r.max_pressure_ring_MPa, r.max_pressure_wg_MPa)],
+      ["max pressure ring / WG at the rated torque [MPa]", two(r.max_pressure_ring_rated_MPa, r.max_pressure_wg_rated_MPa)],
+      ["torsional rigidity (mean / min) [N·m/arcmin]", two(r.rigidity_Nm_per_arcmin, r.rigidity_min_Nm_per_arcmin)],
+      ["lost motion (max / mean) [arcmin]", two(r.lost_motion_arcmin, r.lost_motion_mean_arcmin)], ["backlash [arcmin]", r.backlash_arcmin],
+      ["preload [N] / its pressure [MPa]", two(r.preload_N, r.preload_pressure_MPa)],
+      ["loaded TE mean / ripple [arcsec]", two(r.loaded_te_mean_arcsec, r.loaded_te_ripple_arcsec)],
+      ["teeth carrying (min ... max)", [r.teeth_loaded_min, r.teeth_loaded_max]], ["largest share of one tooth [-]", r.max_tooth_share],
+    ]);
+    stamp("#load-panel", "load", k);
+    setStatus("up to date");
+  } catch (e) { if (e instanceof ApiError) showError(e.data.field, e.data.message, "load"); else showGlobal(e.message); setStatus("input needs attention"); }
   finally { btn.disabled = false; }
 }
 
@@ -760,7 +820,10 @@ async function init() {
   loadUrl();
   if (!d.features.study) { for (const id of ["#study-run", "#sens-run", "#alloc-run"]) $(id).disabled = true; $("#study-status").textContent = "tolerance analysis not installed"; }
   if (!d.features.rig) { $("#rig-upload").disabled = true; }
-  if (d.features.load) { $("#tab-load-button").hidden = false; }
+  try {
+    const f = await api("/api/features", undefined, { method: "GET" });
+    if (f.load) { $("#tab-load-button").hidden = false; $("#load-fieldset").hidden = false; }
+  } catch (e) { /* an older server: no optional tabs */ }
   for (const e of document.querySelectorAll('[name^="design."], [name^="errors."], [name="options.model"], [name="options.combine"], [name="options.tooth"]')) {
     e.addEventListener("input", onEdit);
     e.addEventListener("change", onEdit);
@@ -788,7 +851,8 @@ async function init() {
   $("#download-dxf").addEventListener("click", () => download("/api/profile.dxf", "swingdrive_profiles.dxf"));
   $("#download-csv").addEventListener("click", () => download("/api/profile.csv", "swingdrive_profiles.csv"));
   $("#download-report").addEventListener("click", downloadReport);
-  if (window.swingdriveLoad) window.swingdriveLoad.init(state, { api, body, showError, stamp, baseLayout, PLOT_CONFIG, fmt, table });
+  $("#load-run").addEventListener("click", runLoad);
+  for (const e of document.querySelectorAll('[name^="load."]')) { e.addEventListener("input", () => { markStale(); saveUrl(); }); e.addEventListener("change", () => { markStale(); saveUrl(); }); }
   await update();
 }
 
