@@ -36,7 +36,10 @@ Near the dwell points ``u = 0, pi`` the moment arm ``OT`` vanishes and both mode
 
 from __future__ import annotations
 
+import collections
 import functools
+import hashlib
+import threading
 from dataclasses import dataclass
 
 import numpy as np
@@ -134,8 +137,17 @@ class Coefficients:
         return out * self.valid[..., None]
 
 
+_COEFFICIENT_CACHE: "collections.OrderedDict" = collections.OrderedDict()
+_COEFFICIENT_CACHE_SIZE = 8  # (design, grid) pairs kept: the per-group TE curves of one drive ask 7 times for the same
+_COEFFICIENT_LOCK = threading.Lock()
+
+
 def first_order_coefficients(design, wg_angle, teeth=None, model: str = "linear") -> Coefficients:
     """Influence coefficients of every component error on each tooth's TE.
+
+    They depend on the design and the grid only, not on the errors: the last few are kept (keyed on
+    the design, the model and the grid's bytes) and returned again, read-only, so that the TE of each
+    error group of one drive costs one evaluation, not one solve of the mesh each.
 
     Parameters
     ----------
@@ -152,6 +164,26 @@ def first_order_coefficients(design, wg_angle, teeth=None, model: str = "linear"
     """
     if model not in MODELS_FIRST_ORDER:
         raise ValueError(f"model={model!r}: first-order models are {', '.join(MODELS_FIRST_ORDER)}")
+    phi_key = np.ascontiguousarray(wg_angle, dtype=float)
+    teeth_key = None if teeth is None else np.ascontiguousarray(teeth).tobytes()
+    key = (design, model, phi_key.shape, hashlib.sha1(phi_key.tobytes()).digest(), teeth_key)
+    with _COEFFICIENT_LOCK:
+        hit = _COEFFICIENT_CACHE.get(key)
+        if hit is not None:
+            _COEFFICIENT_CACHE.move_to_end(key)
+            return hit
+    out = _coefficients(design, wg_angle, teeth, model)
+    for v in vars(out).values():
+        if isinstance(v, np.ndarray):
+            v.flags.writeable = False
+    with _COEFFICIENT_LOCK:
+        _COEFFICIENT_CACHE[key] = out
+        while len(_COEFFICIENT_CACHE) > _COEFFICIENT_CACHE_SIZE:
+            _COEFFICIENT_CACHE.popitem(last=False)
+    return out
+
+
+def _coefficients(design, wg_angle, teeth, model) -> Coefficients:
     st = mesh_state(design, wg_angle, teeth)
     s = design.direction
     phi = st.wg_angle[:, None]

@@ -284,8 +284,11 @@ async function update() {
     const [view, drawing] = await Promise.all([first, drawingP]);
     if (seq !== state.seq) return;  // a newer edit is on its way
     state.drawing = drawing; state.drawingKey = designKey;
+    const t1 = performance.now();
     showView(view, drawing, k);
-    state.lastTiming = performance.now() - t0;
+    const t2 = performance.now();
+    // where an update's time goes (read by the latency test): request+response, drawing
+    document.body.dataset.teTiming = JSON.stringify({ request_ms: t1 - t0, render_ms: t2 - t1 });
     document.body.dataset.teUpdatedAt = String(performance.now());
     if (exact) {   // the slow model: combined curve first, then every group
       setStatus("computing the single errors (exact)...");
@@ -322,7 +325,7 @@ function showView(view, drawing, k) {
   drawTE(); drawSpectrum(); teTable();
   stamp("#te-panel", "te", k);
   $("#wg-angle").max = ANIM_STEPS - 1;
-  drawDrive();
+  drawDrive(false);  // drawTE placed the marker already
   stamp("#drive-panel", "design", k);
   const fo = $("#first-order");
   if (view.first_order && view.first_order.warn) {
@@ -406,7 +409,7 @@ function markerRingDeg() { const [a, b] = state.animRange || [0, 360]; return a 
 // ---------------------------------------------------------------- the drive
 function polyPoints(pts) { return pts.map((p) => `${p[0]},${p[1]}`).join(" "); }
 
-function drawDrive() {
+function drawDrive(marker = true) {
   const d = state.drawing, svg = $("#drive");
   if (!d) return;
   svg.innerHTML = "";
@@ -441,7 +444,7 @@ function drawDrive() {
   el("path", { d: `M ${-4 * sw * 3} 0 H ${4 * sw * 3} M 0 ${-4 * sw * 3} V ${4 * sw * 3}`, stroke: "#000", "stroke-width": sw }, root);
   $("#angle-label").textContent = `WG ${wgDeg.toFixed(1)} deg, ring ${ringDeg.toFixed(2)} deg`;
   $("#wg-angle").value = state.pos;
-  moveMarker(ringDeg);
+  if (marker) moveMarker(ringDeg);
 }
 
 function moveMarker(x) {
@@ -476,7 +479,7 @@ function drawTE() {
   if (!te) return;
   $("#te-message").textContent = te.message || "";
   const traces = te.curves.map((c, k) => ({
-    x: c.x, y: c.y, type: "scattergl", mode: "lines", name: c.label + (c.below_resolution ? " (0: below resolution)" : ""),
+    x: c.x, y: c.y, type: "scatter", mode: "lines", name: c.label + (c.below_resolution ? " (0: below resolution)" : ""),
     meta: c.name, line: { color: c.name === "combined" ? "#000" : COLOURS[k % COLOURS.length], width: c.name === "combined" ? 2.2 : 1.3 },
     hovertemplate: "%{y:.4~g} arcsec<extra>%{fullData.name}</extra>", connectgaps: false,
   }));
@@ -504,10 +507,15 @@ function setRange(name) {
 function drawSpectrum() {
   const sp = state.te && state.te.spectrum, gd = $("#spectrum-chart");
   if (!sp) { Plotly.purge(gd); gd.textContent = "no spectrum (no combined TE over a full ring revolution)"; return; }
-  gd.textContent = "";
+  if (!gd.classList.contains("js-plotly-plot")) gd.textContent = "";
   const top = sp.max_significant_order ? Math.min(sp.orders.length, Math.ceil(sp.max_significant_order * 1.1) + 1) : 60;
-  Plotly.react(gd, [{ x: sp.orders, y: sp.amplitude_arcsec, type: "bar", name: "order amplitude", marker: { color: "#1f77b4" },
-    hovertemplate: "order %{x}: %{y:.4~g} arcsec<extra></extra>" }],
+  // stems (one path) at the orders present, markers carry the hover: light for ~1000 orders
+  const xs = [], ys = [], mx = [], my = [];
+  sp.orders.forEach((o, i) => { const a = sp.amplitude_arcsec[i]; if (a > 0 && o <= top) { xs.push(o, o, null); ys.push(0, a, null); mx.push(o); my.push(a); } });
+  Plotly.react(gd, [
+    { x: xs, y: ys, type: "scatter", mode: "lines", line: { color: "#1f77b4", width: 2 }, hoverinfo: "skip", showlegend: false },
+    { x: mx, y: my, type: "scatter", mode: "markers", marker: { color: "#1f77b4", size: 5 }, name: "order amplitude", showlegend: false,
+      hovertemplate: "order %{x}: %{y:.4~g} arcsec<extra></extra>" }],
   baseLayout("order [per ring revolution]", "amplitude [arcsec]", { hovermode: "closest", xaxis: { title: { text: "order [per ring revolution]" }, range: [0, top] }, uirevision: "sp" }), PLOT_CONFIG);
 }
 
