@@ -360,13 +360,20 @@ async def config_load(file: UploadFile = File(...)):
 # --- the full tolerance study ----------------------------------------------------------------------
 
 
+def _study_combine(value):
+    if value not in ("loaded", "rigid"):
+        raise ConfigError(f"options.study_combine={value!r}: a study simulates whole drives; choose loaded "
+                          "(all driving teeth) or rigid (most advanced tooth), not a single tooth")
+    return value
+
+
 def _study_options(body) -> dict:
     a = _app()
     opts = a.options_of(body)
     model = a._choice("model", opts.get("model", "linear"), ("paper", "linear", "exact"))
     o = {
         "model": model,
-        "combine": a._choice("study_combine", opts.get("study_combine", "loaded"), ("loaded", "rigid")),
+        "combine": _study_combine(opts.get("study_combine", "loaded")),
         "samples": a._int_option(opts, "samples", 2000, 1, a.MAX_EXACT_SAMPLES if model == "exact" else a.MAX_STUDY_SAMPLES),
         "seed": a._int_option(opts, "seed", 0, 0, 2**63 - 1),
         "confidence": a._float_option(opts, "confidence", 95.0, 50.0, 99.9, "%") / 100.0,
@@ -509,7 +516,8 @@ def allocate(body: Any = Body(None)):
     o = _study_options(body)
     if not o["spec_arcsec"]:
         raise ConfigError("spec: give the peak-to-peak TE budget [arcsec] to allocate tolerances against")
-    target = a._float_option(a.options_of(body), "yield_target", 99.0, 50.0, 99.99, "%") / 100.0
+    target = a._float_option({"options.yield_target": a.options_of(body).get("yield_target", 99.0)}, "options.yield_target",
+                                 99.0, 50.0, 99.99, "%") / 100.0
     model = "linear" if o["model"] == "exact" else o["model"]
     from swingdrive.analysis.tolerance import tolerances_from_table
 
