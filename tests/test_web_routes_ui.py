@@ -12,11 +12,11 @@ import pytest
 pytest.importorskip("fastapi", reason="the web app needs fastapi")
 pytest.importorskip("httpx", reason="FastAPI's TestClient needs httpx")
 
-from fastapi.testclient import TestClient  # noqa: E402
+from fastapi.testclient import TestClient
 
-from swingdrive.config import loads_config  # noqa: E402
-from swingdrive.design import Design  # noqa: E402
-from swingdrive.web.app import create_app  # noqa: E402
+from swingdrive.config import loads_config
+from swingdrive.design import Design
+from swingdrive.web.app import create_app
 
 ARCSEC = 180 / math.pi * 3600
 
@@ -101,16 +101,18 @@ def test_zero_errors_give_no_curves(client, defaults):
 
 
 def test_first_order_check_grows_as_the_square_of_the_error(client, defaults):
-    small = client.post("/api/view", json=body(defaults)).json()
-    assert small["first_order"] is None  # 0.006 mm: far inside the first-order range, no exact solve
+    assert client.post("/api/first-order", json=body(defaults, model="exact")).json()["first_order"] is None
+    assert client.post("/api/first-order", json=body(defaults, errors={})).json()["first_order"] is None
     diffs = []
-    for size in (0.1, 0.2):
-        v = client.post("/api/view", json=body(defaults, errors={"wg_profile": size})).json()
-        diffs.append(v["first_order"]["max_difference_arcsec"])
-        assert v["first_order"]["size_mm"] == pytest.approx(size)
-    # linear drops the terms of order size^2 (MODEL.md sect. 6): doubling the error ~quadruples the
-    # difference; 25 % allows for the cubic terms at 0.2 mm
-    assert diffs[1] / diffs[0] == pytest.approx(4.0, rel=0.25)
+    for size in (0.0005, 0.001):
+        r = client.post("/api/first-order", json=body(defaults, errors={"wg_profile": size})).json()["first_order"]
+        diffs.append(r["max_difference_arcsec"])
+        assert r["size_mm"] == pytest.approx(size) and not r["warn"]
+    # linear drops the terms of order size^2 (MODEL.md sect. 6): doubling a small error quadruples the
+    # difference from exact; 5 % allows for the cubic terms (the ratio is 4.04 here)
+    assert diffs[1] / diffs[0] == pytest.approx(4.0, rel=0.05)
+    big = client.post("/api/first-order", json=body(defaults, errors={"wg_profile": 5})).json()["first_order"]
+    assert big["warn"] and "exact" in big["message"]  # 12 % of r0 (issue 13): out of range, said so
 
 
 def test_config_toml_round_trip(client, defaults):

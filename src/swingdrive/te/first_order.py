@@ -137,7 +137,7 @@ class Coefficients:
         return out * self.valid[..., None]
 
 
-_COEFFICIENT_CACHE: "collections.OrderedDict" = collections.OrderedDict()
+_COEFFICIENT_CACHE: collections.OrderedDict = collections.OrderedDict()
 _COEFFICIENT_CACHE_SIZE = 8  # (design, grid) pairs kept: the per-group TE curves of one drive ask 7 times for the same
 _COEFFICIENT_LOCK = threading.Lock()
 

@@ -55,11 +55,12 @@ RESOLUTION_ARCSEC = 1e-6
 # any physically meaningful index is far above 1e-9.
 INDEX_RESOLUTION = 1e-9
 SPECTRUM_MAX_ORDERS = 1200  # orders per ring revolution sent (the loaded paper drive's TE sits at 60, 120, ... 600)
-# The first-order model's range check: linear is compared with exact when an error parameter
-# exceeds this size [mm]. Below it `swingdrive verify` shows linear within ~1e-3 of exact relative
-# to the TE on the paper drive (difference ~ size^2, TE ~ size), so the check would be wasted.
-FIRST_ORDER_CHECK_MM = 0.05
-FIRST_ORDER_WARN = 0.05  # warn when linear and exact differ by more than 5 % of the exact peak-to-peak
+# The first-order model's range check (POST /api/first-order, asked by the page after the chart is
+# drawn): the combined TE is solved with `exact` too and the largest difference reported, the check
+# `swingdrive verify` makes, on the user's own errors. The difference grows as the square of the
+# error (MODEL.md sect. 6), i.e. relative to the TE as the error: on the loaded paper drive it is
+# 7 % of the exact peak-to-peak at 0.003 mm, 19 % at the paper's 0.006 mm, 65 % at 0.012 mm.
+FIRST_ORDER_WARN = 0.25  # warn (and offer exact) above 25 % of the exact peak-to-peak; state the figure below
 MAX_CHECK_POINTS = 720  # WG angles of the exact comparison (every 3 deg of a 2160-point ring revolution)
 
 router = APIRouter()
@@ -193,13 +194,13 @@ def largest_error_mm(errors) -> float:
 
 
 def first_order_check(design, errors, o: dict) -> dict | None:
-    """Linear (or paper) against exact for these errors, when they are large enough to matter.
+    """Linear (or paper) against exact for these errors: the largest difference of the combined TE.
 
     The first-order models drop terms of the square of the error (MODEL.md sect. 6; ``swingdrive
     verify`` shows the difference from ``exact`` growing as size^2, i.e. relative to the TE as the
-    size). Above :data:`FIRST_ORDER_CHECK_MM` the combined TE is solved with ``exact`` on a coarser
-    grid and the difference reported; ``warn`` when it exceeds :data:`FIRST_ORDER_WARN` of the exact
-    peak-to-peak.
+    size). The combined TE is solved with ``exact`` on every third WG angle (about 0.1 s) and the
+    difference reported; ``warn`` when it exceeds :data:`FIRST_ORDER_WARN` of the exact peak-to-peak
+    or exact finds no contact where the first-order model does.
     """
     from swingdrive.te import transmission_error
     from swingdrive.te.api import ring_revolution
@@ -207,7 +208,7 @@ def first_order_check(design, errors, o: dict) -> dict | None:
     if o["model"] == "exact":
         return None
     size = largest_error_mm(errors)
-    if not size > FIRST_ORDER_CHECK_MM:
+    if not size > 0:
         return None
     phi = ring_revolution(design, o["step_deg"])
     phi = phi[:: max(1, int(math.ceil(phi.size / MAX_CHECK_POINTS)))]
@@ -224,7 +225,7 @@ def first_order_check(design, errors, o: dict) -> dict | None:
     warn = rel > FIRST_ORDER_WARN or ex.valid.mean() < fo.valid.mean()
     msg = (f"largest error {size:.3g} mm: {o['model']} and exact differ by up to {diff:.3g} arcsec, "
            f"{100 * rel:.3g} % of the exact peak-to-peak {p2p:.3g} arcsec"
-           + (" - beyond the first-order model's range; use the exact model" if warn else " (within the first-order range)"))
+           + (" - beyond the first-order model's range; use the exact model" if warn else ""))
     return {"size_mm": size, "max_difference_arcsec": diff, "exact_peak_to_peak_arcsec": p2p, "relative": rel,
             "warn": bool(warn), "message": msg}
 
@@ -258,9 +259,16 @@ def view(body: Any = Body(None)):
     groups = a._choice("groups", opts.get("groups", "all"), ("all", "combined"))
     summary, checks, source = summary_and_checks(cfg.design)
     errors = a._errors_of(cfg)
-    out = {"summary": summary, "checks": checks, "checks_source": source, "te": te_view(cfg.design, errors, o, groups)}
-    out["first_order"] = first_order_check(cfg.design, errors, o) if groups == "all" else None
-    return ok(out)
+    return ok({"summary": summary, "checks": checks, "checks_source": source, "te": te_view(cfg.design, errors, o, groups)})
+
+
+@router.post("/api/first-order")
+def first_order(body: Any = Body(None)):
+    """The range check of the first-order model for the form's errors (null for ``exact`` or no error)."""
+    a = _app()
+    cfg = a.config_of(body)
+    o = a._te_options(a.options_of(body))
+    return ok({"first_order": first_order_check(cfg.design, a._errors_of(cfg), o)})
 
 
 # --- TOML config files -----------------------------------------------------------------------------
@@ -636,7 +644,7 @@ def rig_mapped(request: Request, file: UploadFile = File(...), config: str = For
     summary["source"] = name
     out = {"id": rid, "summary": summary, "curves": [], "comparison": None, "message": ""}
     cmp, missing = D.optional("swingdrive.rig.compare", "compare_with_model")
-    step = lambda n: max(1, int(math.ceil(n / a.MAX_CURVE_POINTS)))  # noqa: E731
+    step = lambda n: max(1, int(math.ceil(n / a.MAX_CURVE_POINTS)))
     if cmp is None:
         k = step(an.angle_deg.size)
         out["curves"].append({"name": "rig", "label": "rig, synchronous average", "x": an.angle_deg[::k], "y": an.sync_te_deg[::k] * 3600.0})

@@ -298,6 +298,7 @@ async function update() {
     }
     setStatus("up to date");
     saveUrl();
+    checkFirstOrder(b, seq);
   } catch (e) {
     if (seq !== state.seq) return;
     markStale(); invalidate();
@@ -327,15 +328,25 @@ function showView(view, drawing, k) {
   $("#wg-angle").max = ANIM_STEPS - 1;
   drawDrive(false);  // drawTE placed the marker already
   stamp("#drive-panel", "design", k);
+}
+
+// linear / paper against exact for these errors, asked after the chart is drawn (about 0.1 s)
+async function checkFirstOrder(b, seq) {
   const fo = $("#first-order");
-  if (view.first_order && view.first_order.warn) {
-    fo.hidden = false; fo.innerHTML = "";
-    fo.append(view.first_order.message + " ");
-    const b = document.createElement("button");
-    b.type = "button"; b.id = "use-exact"; b.textContent = "use exact";
-    b.addEventListener("click", () => { byName("options.model").value = "exact"; onEdit(); });
-    fo.appendChild(b);
-  } else if (view.first_order || view.te.groups === "all") { fo.hidden = true; }
+  if (b.options.model === "exact") { fo.hidden = true; return; }
+  let r;
+  try { r = (await api("/api/first-order", b)).first_order; } catch (e) { return; }
+  if (seq !== state.seq) return;
+  if (!r) { fo.hidden = true; return; }
+  fo.hidden = false; fo.innerHTML = "";
+  fo.classList.toggle("ok-note", !r.warn);
+  fo.append(r.message + " ");
+  if (r.warn) {
+    const btn = document.createElement("button");
+    btn.type = "button"; btn.id = "use-exact"; btn.textContent = "use exact";
+    btn.addEventListener("click", () => { byName("options.model").value = "exact"; onEdit(); });
+    fo.appendChild(btn);
+  }
 }
 
 // ---------------------------------------------------------------- checks and summary
