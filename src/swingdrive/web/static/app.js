@@ -534,7 +534,7 @@ function teTable() {
   const te = state.te;
   table($("#te-table"), ["error (as in the legend)", "mean offset [arcsec]", "peak-to-peak [arcsec]", "max |TE| [arcsec]", "rms [arcsec]"],
     te.table.map((r) => [r.label, r.mean_arcsec, r.peak_to_peak_arcsec, r.max_abs_arcsec, r.rms_arcsec]));
-  $("#te-resolution").textContent = `Values below ${te.resolution_arcsec} arcsec (round-off of cancelling terms) are shown as 0. `
+  $("#te-resolution").textContent = `Values below ${te.resolution_arcsec.toExponential(0)} arcsec (round-off of cancelling terms) are shown as 0. `
     + `Model ${te.options.model}, ${te.options.combine}. Mean offset: a constant lag of the output (e.g. a rod-length error); peak-to-peak: the variation.`;
 }
 
