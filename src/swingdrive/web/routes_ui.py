@@ -72,8 +72,26 @@ def _app():
     return A
 
 
-def ok(obj) -> JSONResponse:
-    return JSONResponse(to_jsonable(obj))
+def _fast(obj):
+    """:func:`to_jsonable` with a fast path for float arrays (the curves: ~15 000 values a response).
+
+    ``to_jsonable`` walks every element in Python (it was 60 % of the TE view's time); a float array
+    becomes a list in C (``tolist``) and only its non-finite values are replaced by ``None``.
+    """
+    if isinstance(obj, dict):
+        return {k: _fast(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_fast(v) for v in obj]
+    if isinstance(obj, np.ndarray) and obj.dtype.kind == "f":
+        bad = ~np.isfinite(obj)
+        if not bad.any():
+            return obj.tolist()
+        return np.where(bad, None, obj).tolist()  # object array: None where not finite
+    return to_jsonable(obj)
+
+
+def ok(obj) -> Response:
+    return Response(json.dumps(_fast(obj), allow_nan=False, separators=(",", ":")), media_type="application/json")
 
 
 def below_resolution(x, floor=RESOLUTION_ARCSEC):
