@@ -598,7 +598,7 @@ function showStudy(r) {
   table($("#study-table"), ["metric [arcsec]", "mean", `mean ${c}`, "std", "p50", `p50 ${c}`, "p95", `p95 ${c}`, "p99", `p99 ${c}`],
     r.table.map((x) => [x.metric.replace(/_/g, "-"), x.mean, ci(x.mean_ci), x.std, x.p50, ci(x.p50_ci), x.p95, ci(x.p95_ci), x.p99, ci(x.p99_ci)]));
   const cap = document.createElement("caption");
-  cap.textContent = `${r.samples} assemblies, seed ${r.seed}, model ${r.model}, ${r.combine}`;
+  cap.textContent = `${r.samples} assemblies, seed ${r.seed}, model ${r.model}, ${r.combine}; values below ${r.resolution_arcsec.toExponential(0)} arcsec shown as 0`;
   $("#study-table").prepend(cap);
   const y = $("#study-yield");
   y.textContent = r.yield === null || r.yield === undefined ? "Give a TE budget to see the yield."
