@@ -65,17 +65,24 @@ def browser():
         b.close()
 
 
-@pytest.fixture
-def page(browser, server):
+@pytest.fixture(scope="module")
+def context(browser):
+    """One browser context for the module: its HTTP cache keeps plotly.min.js (4.6 MB) after the first page."""
     ctx = browser.new_context(viewport={"width": 1500, "height": 1100}, accept_downloads=True)
-    pg = ctx.new_page()
+    yield ctx
+    ctx.close()
+
+
+@pytest.fixture
+def page(context, server):
+    pg = context.new_page()
     pg.set_default_timeout(TIMEOUT_MS)
     errors = []
     pg.on("pageerror", lambda e: errors.append(str(e)))
     pg.goto(server + "/")
     wait_up_to_date(pg)
     yield pg
-    ctx.close()
+    pg.close()
     assert not errors, f"JavaScript errors on the page: {errors}"
 
 
@@ -294,12 +301,12 @@ def test_values_the_form_cannot_show_are_kept(page, tmp_path):
     assert load_config(out).errors["rod_eccentricity"][9] == {"magnitude": 0.001, "phase_deg": 100}
 
 
-def test_form_state_lives_in_the_url(page, browser, server):
+def test_form_state_lives_in_the_url(page, context, server):
     page.fill('[name="design.swing_coefficient"]', "0.16")
     edit(page, "options.seed", "7")
     url = page.url
     assert "#" in url
-    pg2 = browser.new_page()
+    pg2 = context.new_page()
     pg2.goto(url)
     pg2.wait_for_function("document.querySelector('#status').textContent === 'up to date'")
     assert pg2.input_value('[name="design.swing_coefficient"]') == "0.16"
