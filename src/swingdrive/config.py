@@ -1,4 +1,4 @@
-"""Configuration files (TOML): ``[design]``, ``[errors]``, ``[tolerances]``, ``[rig]``, ``[load]``.
+"""Configuration files (TOML): ``[design]``, ``[errors]``, ``[tolerances]``, ``[rig]``, ``[load]``, ``[report]``.
 
 One file describes a drive and what is wrong with it. Every key is checked: an unknown or
 misspelt key is an error that names it and lists the valid ones, never silently ignored. An empty
@@ -24,7 +24,7 @@ else:  # pragma: no cover
 from swingdrive.design import Design
 from swingdrive.exceptions import ConfigError
 
-SECTIONS = ("design", "errors", "tolerances", "rig", "load")
+SECTIONS = ("design", "errors", "tolerances", "rig", "load", "report")
 
 
 def check_keys(table: dict, allowed, where: str) -> None:
@@ -65,6 +65,7 @@ class Config:
     rig: dict = field(default_factory=dict)
     path: Path | None = None
     load: Any = None  # the parsed [load] table, a swingdrive.load.LoadSpec (defaults when absent)
+    report: dict = field(default_factory=dict)  # title block and requirements of a report (swingdrive.report.meta)
 
 
 def parse_config(data: dict, path: Path | None = None) -> Config:
@@ -79,6 +80,7 @@ def parse_config(data: dict, path: Path | None = None) -> Config:
         rig=dict(data.get("rig", {})),
         path=path,
         load=load_spec_from_table(data.get("load")),
+        report=dict(data.get("report", {})),
     )
 
 
@@ -135,6 +137,7 @@ def validate_config(cfg: Config) -> Config:
         ("errors", "swingdrive.te.errors", "errors_from_table", lambda f: f(cfg.errors, cfg.design, base_dir=base)),
         ("tolerances", "swingdrive.analysis.tolerance", "tolerances_from_table", lambda f: f(cfg.tolerances, cfg.design)),
         ("rig", "swingdrive.rig.virtual", "rig_from_options", lambda f: f(cfg.rig)),
+        ("report", "swingdrive.report.meta", "report_meta_from_table", lambda f: f(cfg.report)),
     )
     for section, module, name, call in checks:
         if not getattr(cfg, section):
