@@ -162,9 +162,9 @@ def test_mean_offset_is_reported_apart_from_peak_to_peak(page):
 
 
 def test_values_below_resolution_show_as_zero(page):
-    # the eccentricities cancel to first order in the loaded drive (MODEL.md): round-off, shown as 0
+    # a femtometre of rod-length error: ~4e-9 arcsec, below what the model resolves: shown as 0
     click_and_update(page, "#errors-zero")
-    edit(page, "errors.wg_eccentricity.magnitude", "0.006")
+    edit(page, "errors.rod_length", "1e-12")
     row = page.locator("#te-table tbody tr:first-child td").all_inner_texts()
     assert row[1:] == ["0", "0", "0", "0"]
     assert "below resolution" in page.evaluate("document.querySelector('#te-chart').data[0].name")

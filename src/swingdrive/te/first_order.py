@@ -142,7 +142,7 @@ _COEFFICIENT_CACHE_SIZE = 8  # (design, grid) pairs kept: the per-group TE curve
 _COEFFICIENT_LOCK = threading.Lock()
 
 
-def first_order_coefficients(design, wg_angle, teeth=None, model: str = "linear") -> Coefficients:
+def first_order_coefficients(design, wg_angle, teeth=None, model: str = "linear", mask: bool = True) -> Coefficients:
     """Influence coefficients of every component error on each tooth's TE.
 
     They depend on the design and the grid only, not on the errors: the last few are kept (keyed on
@@ -157,6 +157,10 @@ def first_order_coefficients(design, wg_angle, teeth=None, model: str = "linear"
     teeth : array_like of int, optional
         Teeth to evaluate (default all).
     model : {"linear", "paper"}
+    mask : bool
+        Apply the dwell mask (default). ``False`` keeps every point with a non-zero ``OT`` (the
+        coefficients grow like ``1/OT`` there; times ``OT`` they give the finite gap of the loaded
+        drive, :mod:`swingdrive.load.solver`).
 
     Returns
     -------
@@ -166,13 +170,13 @@ def first_order_coefficients(design, wg_angle, teeth=None, model: str = "linear"
         raise ValueError(f"model={model!r}: first-order models are {', '.join(MODELS_FIRST_ORDER)}")
     phi_key = np.ascontiguousarray(wg_angle, dtype=float)
     teeth_key = None if teeth is None else np.ascontiguousarray(teeth).tobytes()
-    key = (design, model, phi_key.shape, hashlib.sha1(phi_key.tobytes()).digest(), teeth_key)
+    key = (design, model, bool(mask), phi_key.shape, hashlib.sha1(phi_key.tobytes()).digest(), teeth_key)
     with _COEFFICIENT_LOCK:
         hit = _COEFFICIENT_CACHE.get(key)
         if hit is not None:
             _COEFFICIENT_CACHE.move_to_end(key)
             return hit
-    out = _coefficients(design, wg_angle, teeth, model)
+    out = _coefficients(design, wg_angle, teeth, model, mask)
     for v in vars(out).values():
         if isinstance(v, np.ndarray):
             v.flags.writeable = False
@@ -183,12 +187,12 @@ def first_order_coefficients(design, wg_angle, teeth=None, model: str = "linear"
     return out
 
 
-def _coefficients(design, wg_angle, teeth, model) -> Coefficients:
+def _coefficients(design, wg_angle, teeth, model, mask) -> Coefficients:
     st = mesh_state(design, wg_angle, teeth)
     s = design.direction
     phi = st.wg_angle[:, None]
     eta = phi / design.signed_ratio  # nominal ring angle [rad]
-    valid = valid_mask(design, st)
+    valid = valid_mask(design, st) if mask else np.abs(st.OT) > 1e-9
     with np.errstate(divide="ignore", invalid="ignore"):
         if model == "linear":
             a = np.where(valid, st.O2V / (st.OT * st.O2U), 0.0)  # WG-side errors: dbeta / i_K per mm

@@ -57,9 +57,8 @@ INDEX_RESOLUTION = 1e-9
 SPECTRUM_MAX_ORDERS = 1200  # orders per ring revolution sent (the loaded paper drive's TE sits at 60, 120, ... 600)
 # The first-order model's range check (POST /api/first-order, asked by the page after the chart is
 # drawn): the combined TE is solved with `exact` too and the largest difference reported, the check
-# `swingdrive verify` makes, on the user's own errors. The difference grows as the square of the
-# error (MODEL.md sect. 6), i.e. relative to the TE as the error: on the loaded paper drive it is
-# 7 % of the exact peak-to-peak at 0.003 mm, 19 % at the paper's 0.006 mm, 65 % at 0.012 mm.
+# `swingdrive verify` makes, on the user's own errors, tooth by tooth. The difference grows as the
+# square of the error (MODEL.md sect. 6), i.e. relative to the TE as the error.
 FIRST_ORDER_WARN = 0.25  # warn (and offer exact) above 25 % of the exact peak-to-peak; state the figure below
 MAX_CHECK_POINTS = 720  # WG angles of the exact comparison (every 3 deg of a 2160-point ring revolution)
 
@@ -212,16 +211,18 @@ def largest_error_mm(errors) -> float:
 
 
 def first_order_check(design, errors, o: dict) -> dict | None:
-    """Linear (or paper) against exact for these errors: the largest difference of the combined TE.
+    """Linear (or paper) against exact for these errors: the largest difference of the teeth's TE.
 
-    The first-order models drop terms of the square of the error (MODEL.md sect. 6; ``swingdrive
-    verify`` shows the difference from ``exact`` growing as size^2, i.e. relative to the TE as the
-    size). The combined TE is solved with ``exact`` on every third WG angle (about 0.1 s) and the
-    difference reported; ``warn`` when it exceeds :data:`FIRST_ORDER_WARN` of the exact peak-to-peak
-    or exact finds no contact where the first-order model does.
+    The first-order models linearise each tooth's kinematic TE in the errors, dropping the terms of
+    the square of the error (MODEL.md sect. 6; ``swingdrive verify`` shows the difference from
+    ``exact`` growing as size^2, i.e. relative to the TE as the size). The check compares that, per
+    tooth, where the approximation is made, rather than the combined curve (the elastic ``loaded``
+    equilibrium can hide a kinematic error in preload). Every tooth is solved with ``exact`` on
+    every third WG angle (about 0.1 s); ``warn`` when the difference exceeds
+    :data:`FIRST_ORDER_WARN` of the exact peak-to-peak of a tooth, or exact finds no contact
+    where the first-order model does.
     """
-    from swingdrive.te import transmission_error
-    from swingdrive.te.api import ring_revolution
+    from swingdrive.te.api import per_tooth_te, ring_revolution
 
     if o["model"] == "exact":
         return None
@@ -230,22 +231,24 @@ def first_order_check(design, errors, o: dict) -> dict | None:
         return None
     phi = ring_revolution(design, o["step_deg"])
     phi = phi[:: max(1, int(math.ceil(phi.size / MAX_CHECK_POINTS)))]
-    kw = {"combine": o["combine"], "tooth": o["tooth"]}
-    fo = transmission_error(design, errors, phi, model=o["model"], **kw)
-    ex = transmission_error(design, errors, phi, model="exact", **kw)
-    both = fo.valid & ex.valid
+    teeth = np.arange(design.movable_teeth) if o["combine"] != "single" else np.array([o["tooth"]])
+    fo, fo_ok, _ = per_tooth_te(design, errors, phi, teeth, o["model"])
+    ex, ex_ok, _ = per_tooth_te(design, errors, phi, teeth, "exact")
+    both = fo_ok & ex_ok
+    lost = float(np.mean(fo_ok & ~ex_ok)) if fo_ok.any() else 0.0
     if not both.any():
         return {"size_mm": size, "warn": True, "message": f"largest error {size:.3g} mm: the exact model finds no valid contact "
                                                           "for these errors; the first-order result is outside its range"}
-    diff = float(np.abs(fo.te - ex.te)[both].max()) * ARCSEC_PER_RAD
-    p2p = float(np.ptp(ex.te[both])) * ARCSEC_PER_RAD
+    diff = float(np.abs(fo - ex)[both].max()) * ARCSEC_PER_RAD
+    p2p = float(max(np.ptp(ex[:, k][both[:, k]]) for k in range(ex.shape[1]) if both[:, k].any())) * ARCSEC_PER_RAD
     rel = diff / p2p if p2p > 0 else math.inf
-    warn = rel > FIRST_ORDER_WARN or ex.valid.mean() < fo.valid.mean()
-    msg = (f"largest error {size:.3g} mm: {o['model']} and exact differ by up to {diff:.3g} arcsec, "
+    warn = rel > FIRST_ORDER_WARN or lost > 0.01
+    msg = (f"largest error {size:.3g} mm: per tooth, {o['model']} and exact differ by up to {diff:.3g} arcsec, "
            f"{100 * rel:.3g} % of the exact peak-to-peak {p2p:.3g} arcsec"
+           + (f"; exact finds no contact at {100 * lost:.3g} % of the points" if lost > 0.01 else "")
            + (" - beyond the first-order model's range; use the exact model" if warn else ""))
     return {"size_mm": size, "max_difference_arcsec": diff, "exact_peak_to_peak_arcsec": p2p, "relative": rel,
-            "warn": bool(warn), "message": msg}
+            "no_contact_fraction": lost, "warn": bool(warn), "message": msg}
 
 
 _DESIGN_CACHE: dict = {}
