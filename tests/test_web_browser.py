@@ -162,7 +162,8 @@ def test_mean_offset_is_reported_apart_from_peak_to_peak(page):
 
 
 def test_values_below_resolution_show_as_zero(page):
-    # a femtometre of rod-length error: ~4e-9 arcsec, below what the model resolves: shown as 0
+    # a femtometre of rod-length error on one tooth: ~4e-9 arcsec, below what the model resolves: shown as 0
+    page.select_option('[name="options.combine"]', "single")  # kinematic TE: no elastic wind-up
     click_and_update(page, "#errors-zero")
     edit(page, "errors.rod_length", "1e-12")
     row = page.locator("#te-table tbody tr:first-child td").all_inner_texts()

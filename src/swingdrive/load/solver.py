@@ -43,6 +43,7 @@ bearings) in series adds ``-T / K_s`` to ``dtheta``.
 
 from __future__ import annotations
 
+import hashlib
 from dataclasses import dataclass
 
 import numpy as np
@@ -67,8 +68,15 @@ ARM_FLOOR = 1e-9  # |OT_s| [mm] below which a tooth gives the ring no torque (ex
 # --- geometry of each tooth -------------------------------------------------------------------
 
 
+_RADIUS_CACHE: dict = {}
+_RADIUS_CACHE_SIZE = 16  # (design, member, phases): the TE of each error group of one drive asks for the same
+
+
 def relative_radius(design, u, member: str):
     """Relative radius ``R'`` [mm] of the roller and the actual profile of ``member`` at phase ``u``.
+
+    It depends on the design and the phases only (not on the errors): the last few are kept and
+    returned again, read-only (the per-group TE curves of the web page ask seven times).
 
     The actual profile is the offset of the pitch curve by ``r`` and shares its centre of
     curvature. With ``k`` the pitch-curve curvature, positive where the profile is convex toward
@@ -77,10 +85,20 @@ def relative_radius(design, u, member: str):
     MODEL.md sect. 9's ``1/R' = 1/r + 1/(rho_p - r)`` (convex) and ``1/r - 1/(rho_p + r)``
     (concave) in one formula. ``R' <= 0`` would mean an undercut profile.
     """
+    u_key = np.ascontiguousarray(u, dtype=float)
+    key = (design, member, u_key.shape, hashlib.sha1(u_key.tobytes()).digest())
+    hit = _RADIUS_CACHE.get(key)
+    if hit is not None:
+        return hit
     kappa = outward_curvature(design, u, member)  # > 0 where the pitch curve bends away from the axis
     k = -kappa if member == "wg" else kappa
     r = design.roller_radius
-    return r * (1.0 - r * k)
+    out = r * (1.0 - r * k)
+    out.flags.writeable = False
+    if len(_RADIUS_CACHE) >= _RADIUS_CACHE_SIZE:
+        _RADIUS_CACHE.pop(next(iter(_RADIUS_CACHE)), None)
+    _RADIUS_CACHE[key] = out
+    return out
 
 
 def linear_gap(design, errors, state):
