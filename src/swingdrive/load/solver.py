@@ -101,6 +101,31 @@ def relative_radius(design, u, member: str):
     return out
 
 
+_GAP_GEOMETRY: list = [None, None, None]  # [design, state, geometry] of the last call
+
+
+def _gap_geometry(design, state):
+    """The error-free part of :func:`linear_gap` (directions, WG body angle, ring space): it depends on
+    the mesh state only, so the last one is kept (the TE of each error group shares one state)."""
+    from swingdrive.te.first_order import ring_space
+
+    d0, s0, g0 = _GAP_GEOMETRY
+    if s0 is state and d0 == design:
+        return g0
+    phi = state.wg_angle[:, None]
+    eta = phi / design.signed_ratio
+    rho = state.O2V / state.O2U
+    e_rod = unit(state.O1 - state.O2)
+    n_h_body = rotate(state.n_H, -phi)
+    n_k_body = rotate(state.n_K, -eta)
+    m_body = rotate(state.M, -phi)
+    psi = np.mod(np.arctan2(m_body[..., 1], m_body[..., 0]), 2.0 * np.pi)
+    space = ring_space(design, state.phase, state.teeth)
+    g = (rho, e_rod, n_h_body, n_k_body, psi, space)
+    _GAP_GEOMETRY[:] = [design, state, g]
+    return g
+
+
 def linear_gap(design, errors, state):
     """Gap ``g_j = OT_s e_j`` [mm] of every tooth from the linear model, finite at the dwell points.
 
@@ -109,19 +134,9 @@ def linear_gap(design, errors, state):
     + R_k e_r.n_K + s OT P_k / rho_p`` with ``rho = O2V / O2U`` (the eccentricities taken in their
     body frames), i.e. ``OT_s`` times the linear model's TE wherever that is defined.
     """
-    from swingdrive.te.first_order import ring_space
-
     s = design.direction
-    phi = state.wg_angle[:, None]
-    eta = phi / design.signed_ratio
     t = state.teeth
-    rho = state.O2V / state.O2U
-    e_rod = unit(state.O1 - state.O2)
-    n_h_body = rotate(state.n_H, -phi)
-    n_k_body = rotate(state.n_K, -eta)
-    m_body = rotate(state.M, -phi)
-    psi = np.mod(np.arctan2(m_body[..., 1], m_body[..., 0]), 2.0 * np.pi)
-    space = ring_space(design, state.phase, t)
+    rho, e_rod, n_h_body, n_k_body, psi, space = _gap_geometry(design, state)
     d_o2 = errors.rod_ecc[t][None, :, :]
     dl = errors.rod_length[t][None, :]
     wg_side = dot(n_h_body, errors.wg_ecc) + errors.wg_profile(psi) - dot(state.n_H, d_o2) - dl * dot(e_rod, state.n_H)
