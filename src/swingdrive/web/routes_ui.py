@@ -44,16 +44,15 @@ from fastapi.responses import FileResponse, JSONResponse, Response
 from swingdrive.cli.common import to_jsonable
 from swingdrive.config import loads_config, tomllib, validate_config
 from swingdrive.exceptions import ConfigError, SwingdriveError
+from swingdrive import resolution as _res
 from swingdrive.report import data as D
 
 ARCSEC_PER_RAD = 180.0 / math.pi * 3600.0
-# TE below 1e-6 arcsec is round-off: the exact solver converges angles to 1e-13 rad = 2e-8 arcsec
-# (te.exact.TOL_Q) and cancelling first-order terms leave ~1e-13 arcsec; 1e-6 arcsec is far below
-# any rig (0.1 arcsec encoders) and far above both floors.
-RESOLUTION_ARCSEC = 1e-6
-# A Sobol index is a ratio of variances estimated by sampling; its round-off floor is ~1e-15 and
-# any physically meaningful index is far above 1e-9.
-INDEX_RESOLUTION = 1e-9
+# The model's resolution (swingdrive.resolution, shared with the CLI and the report): TE below
+# 1e-6 arcsec is round-off (the exact solver converges angles to 2e-8 arcsec, cancelling
+# first-order terms leave ~1e-13 arcsec), and so is a Sobol index below 1e-6.
+RESOLUTION_ARCSEC = _res.TE_RESOLUTION_ARCSEC
+INDEX_RESOLUTION = _res.INDEX_RESOLUTION
 SPECTRUM_MAX_ORDERS = 1200  # orders per ring revolution sent (the loaded paper drive's TE sits at 60, 120, ... 600)
 # The first-order model's range check (POST /api/first-order, asked by the page after the chart is
 # drawn): the combined TE is solved with `exact` too and the largest difference reported, the check
