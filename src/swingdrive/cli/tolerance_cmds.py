@@ -8,7 +8,15 @@ import sys
 
 import numpy as np
 
-from swingdrive.cli.common import add_config_argument, bounded_number, load_config_warned, out_path, plot_path, print_json, print_table
+from swingdrive.cli.common import (
+    add_config_argument,
+    bounded_number,
+    load_config_warned,
+    out_path,
+    plot_path,
+    print_json,
+    print_table,
+)
 from swingdrive.constants import COMBINES, DRIVE_COMBINES, FIRST_ORDER_MODELS, MC_STEP_DEG, MODELS, RAD_PER_ARCSEC
 from swingdrive.exceptions import ConfigError
 
@@ -24,12 +32,16 @@ def _spec_rad(value, name="--spec-arcsec"):
 def _orders(text):
     if text is None:
         return None
-    if text.strip().lower() in ("", "none"):
+    if text.strip().lower() == "none":
         return ()
+    rule = "must be comma-separated positive integers (orders per ring revolution), or none"
     try:
-        return tuple(int(v) for v in text.split(",") if v.strip())
+        orders = tuple(int(v) for v in text.split(",") if v.strip())
     except ValueError:
-        raise ConfigError(f"--orders={text!r}: must be comma-separated positive integers (orders per ring revolution)") from None
+        raise ConfigError(f"--orders={text!r}: {rule}") from None
+    if not orders:  # '' or ',': nothing typed, which is not the same as asking for none
+        raise ConfigError(f"--orders={text!r}: {rule}")
+    return orders
 
 
 def _count(text):
@@ -276,7 +288,7 @@ def register(subparsers) -> None:
     p.add_argument("--spec-lost-motion-arcmin", type=bounded_number("--spec-lost-motion-arcmin", unit="arcmin", minimum=0.0,
                    min_inclusive=False), default=None, help="lost-motion budget [arcmin]: report its yield (implies --loaded)")
     p.add_argument("--loaded-samples", type=_count, default=None, help="assemblies of the loaded run (default --samples)")
-    p.add_argument("--orders", default=None, help="orders per ring revolution to report, e.g. 1,12 (default 1,Zk)")
+    p.add_argument("--orders", default=None, help="orders per ring revolution to report, e.g. 1,12, or none (default 1,Zk)")
     p.add_argument("--csv", default=None, metavar="FILE", help="write per-assembly metrics")
     p.add_argument("--plot", default=None, metavar="FILE", help="histogram and CDF of peak-to-peak (PNG)")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS", help="dask.distributed scheduler address")

@@ -43,6 +43,7 @@ bearings) in series adds ``-T / K_s`` to ``dtheta``.
 
 from __future__ import annotations
 
+import hashlib
 from dataclasses import dataclass
 
 import numpy as np
@@ -59,6 +60,7 @@ from swingdrive.load.spec import (
 
 RAD_PER_ARCMIN = np.pi / 10800.0
 from swingdrive.constants import RAD_PER_ARCSEC  # noqa: E402
+
 MAX_ITER = 200  # safeguarded Newton: ~6-10 iterations in practice, bisection fallback bounds the rest
 TOL_REL = 1e-13  # relative torque residual at which a point counts as solved (round-off ~1e-15)
 ARM_FLOOR = 1e-9  # |OT_s| [mm] below which a tooth gives the ring no torque (exactly at a dwell)
@@ -67,8 +69,15 @@ ARM_FLOOR = 1e-9  # |OT_s| [mm] below which a tooth gives the ring no torque (ex
 # --- geometry of each tooth -------------------------------------------------------------------
 
 
+_RADIUS_CACHE: dict = {}
+_RADIUS_CACHE_SIZE = 16  # (design, member, phases): the TE of each error group of one drive asks for the same
+
+
 def relative_radius(design, u, member: str):
     """Relative radius ``R'`` [mm] of the roller and the actual profile of ``member`` at phase ``u``.
+
+    It depends on the design and the phases only (not on the errors): the last few are kept and
+    returned again, read-only (the per-group TE curves of the web page ask seven times).
 
     The actual profile is the offset of the pitch curve by ``r`` and shares its centre of
     curvature. With ``k`` the pitch-curve curvature, positive where the profile is convex toward
@@ -77,10 +86,45 @@ def relative_radius(design, u, member: str):
     MODEL.md sect. 9's ``1/R' = 1/r + 1/(rho_p - r)`` (convex) and ``1/r - 1/(rho_p + r)``
     (concave) in one formula. ``R' <= 0`` would mean an undercut profile.
     """
+    u_key = np.ascontiguousarray(u, dtype=float)
+    key = (design, member, u_key.shape, hashlib.sha1(u_key.tobytes()).digest())
+    hit = _RADIUS_CACHE.get(key)
+    if hit is not None:
+        return hit
     kappa = outward_curvature(design, u, member)  # > 0 where the pitch curve bends away from the axis
     k = -kappa if member == "wg" else kappa
     r = design.roller_radius
-    return r * (1.0 - r * k)
+    out = r * (1.0 - r * k)
+    out.flags.writeable = False
+    if len(_RADIUS_CACHE) >= _RADIUS_CACHE_SIZE:
+        _RADIUS_CACHE.pop(next(iter(_RADIUS_CACHE)), None)
+    _RADIUS_CACHE[key] = out
+    return out
+
+
+_GAP_GEOMETRY: list = [None, None, None]  # [design, state, geometry] of the last call
+
+
+def _gap_geometry(design, state):
+    """The error-free part of :func:`linear_gap` (directions, WG body angle, ring space): it depends on
+    the mesh state only, so the last one is kept (the TE of each error group shares one state)."""
+    from swingdrive.te.first_order import ring_space
+
+    d0, s0, g0 = _GAP_GEOMETRY
+    if s0 is state and d0 == design:
+        return g0
+    phi = state.wg_angle[:, None]
+    eta = phi / design.signed_ratio
+    rho = state.O2V / state.O2U
+    e_rod = unit(state.O1 - state.O2)
+    n_h_body = rotate(state.n_H, -phi)
+    n_k_body = rotate(state.n_K, -eta)
+    m_body = rotate(state.M, -phi)
+    psi = np.mod(np.arctan2(m_body[..., 1], m_body[..., 0]), 2.0 * np.pi)
+    space = ring_space(design, state.phase, state.teeth)
+    g = (rho, e_rod, n_h_body, n_k_body, psi, space)
+    _GAP_GEOMETRY[:] = [design, state, g]
+    return g
 
 
 def linear_gap(design, errors, state):
@@ -91,19 +135,9 @@ def linear_gap(design, errors, state):
     + R_k e_r.n_K + s OT P_k / rho_p`` with ``rho = O2V / O2U`` (the eccentricities taken in their
     body frames), i.e. ``OT_s`` times the linear model's TE wherever that is defined.
     """
-    from swingdrive.te.first_order import ring_space
-
     s = design.direction
-    phi = state.wg_angle[:, None]
-    eta = phi / design.signed_ratio
     t = state.teeth
-    rho = state.O2V / state.O2U
-    e_rod = unit(state.O1 - state.O2)
-    n_h_body = rotate(state.n_H, -phi)
-    n_k_body = rotate(state.n_K, -eta)
-    m_body = rotate(state.M, -phi)
-    psi = np.mod(np.arctan2(m_body[..., 1], m_body[..., 0]), 2.0 * np.pi)
-    space = ring_space(design, state.phase, t)
+    rho, e_rod, n_h_body, n_k_body, psi, space = _gap_geometry(design, state)
     d_o2 = errors.rod_ecc[t][None, :, :]
     dl = errors.rod_length[t][None, :]
     wg_side = dot(n_h_body, errors.wg_ecc) + errors.wg_profile(psi) - dot(state.n_H, d_o2) - dl * dot(e_rod, state.n_H)
