@@ -44,10 +44,10 @@ from fastapi.responses import FileResponse, Response
 from swingdrive import resolution as _res
 from swingdrive.cli.common import to_jsonable
 from swingdrive.config import loads_config, tomllib, validate_config
+from swingdrive.constants import ARCSEC_PER_RAD  # noqa: E402
 from swingdrive.exceptions import ConfigError, SwingdriveError
 from swingdrive.report import data as D
 
-ARCSEC_PER_RAD = 180.0 / math.pi * 3600.0
 # The model's resolution (swingdrive.resolution, shared with the CLI and the report): TE below
 # 1e-6 arcsec is round-off (the exact solver converges angles to 2e-8 arcsec, cancelling
 # first-order terms leave ~1e-13 arcsec), and so is a Sobol index below 1e-6.
@@ -124,36 +124,16 @@ def plotly_js():
 def design_checks(design, summary: dict) -> tuple[list[dict], str]:
     """``[{name, status, value, limit, message}]`` and where they came from.
 
-    The library's rules (:func:`swingdrive.checks.design_checks`) when installed; otherwise the
-    checks the design summary already carries (undercut of both profiles, undercut limit of A),
-    each with its status.
+    The library's rules (:func:`swingdrive.checks.design_checks`); ``summary`` is unused here and
+    kept for the callers' signature.
     """
-    mod, _ = D.optional("swingdrive.checks", "design_checks")
-    if mod is not None:
-        out = []
-        for c in mod.design_checks(design):
-            d = c.to_dict() if hasattr(c, "to_dict") else (c if isinstance(c, dict) else vars(c))
-            out.append({k: d.get(k) for k in ("name", "status", "value", "limit", "message", "unit") if k in d})
-        return out, "swingdrive.checks"
-    s = summary
-    rows = []
+    from swingdrive import checks as mod
 
-    def add(name, value, limit, good, message, unit=""):
-        rows.append({"name": name, "status": "pass" if good else "fail", "value": value, "limit": limit,
-                     "message": message, "unit": unit})
-
-    add("ring undercut margin", s["ring_undercut_margin_mm"], 0.0, s["ring_undercut_margin_mm"] > 0,
-        "ring profile's smallest curvature radius minus the roller radius: > 0 means no undercut", "mm")
-    add("WG undercut margin", s["wg_undercut_margin_mm"], 0.0, s["wg_undercut_margin_mm"] > 0,
-        "WG profile's smallest curvature radius minus the roller radius: > 0 means no undercut", "mm")
-    add("swing coefficient below its undercut limit", s["swing_coefficient"], s["undercut_limit_swing_coefficient_rad"],
-        s["swing_coefficient_margin_rad"] > 0, "A must stay below the largest A without undercut", "rad")
-    for w in s.get("warnings") or []:
-        rows.append({"name": "warning", "status": "warn", "value": None, "limit": None, "message": str(w), "unit": ""})
-    return rows, "kinematics.design_summary"
-
-
-# --- the TE view -----------------------------------------------------------------------------------
+    out = []
+    for c in mod.design_checks(design):
+        d = c.to_dict()
+        out.append({k: d.get(k) for k in ("name", "status", "value", "limit", "message", "unit") if k in d})
+    return out, "swingdrive.checks"
 
 
 def _label(name: str) -> str:
@@ -350,7 +330,7 @@ def config_tables(body) -> dict:
         t = getattr(cfg, name)
         if t:
             out[name] = t
-    if isinstance(body, dict) and body.get("load") and D.optional("swingdrive.load", "load_spec_from_table")[0] is not None:
+    if isinstance(body, dict) and body.get("load"):
         _, table = load_spec_of(body)  # validated by the loaded drive's own parser
         if table:
             out["load"] = table
@@ -451,9 +431,8 @@ class FullStudyJob:
 
             def _run(self):
                 try:
-                    tol, missing = D.optional("swingdrive.analysis.tolerance", "monte_carlo", "tolerances_from_table")
-                    if missing:
-                        raise ConfigError(f"tolerance study unavailable: {missing.reason}")
+                    from swingdrive.analysis import tolerance as tol
+
                     spec = tol.tolerances_from_table(self.cfg.tolerances, self.cfg.design)
                     o = self.opts
                     res = tol.monte_carlo(self.cfg.design, spec, samples=o["samples"], seed=o["seed"], model=o["model"],
@@ -485,9 +464,8 @@ def study_full(request: Request, body: Any = Body(None)):
     a = _app()
     cfg = a.config_of(body)
     o = _study_options(body)
-    tol, missing = D.optional("swingdrive.analysis.tolerance", "tolerances_from_table")
-    if missing:
-        raise ConfigError(f"tolerance study unavailable: {missing.reason}")
+    from swingdrive.analysis import tolerance as tol
+
     tol.tolerances_from_table(cfg.tolerances, cfg.design)  # validate now: the error goes next to its field
     jobs = request.app.state.jobs
     for old in [j for j in jobs.values() if j.state != "running"][:-20]:
@@ -509,9 +487,8 @@ def _done_job(request, job_id):
 def sensitivity(body: Any = Body(None)):
     """Sobol indices of the peak-to-peak TE over the toleranced groups (the form's tolerances)."""
     a = _app()
-    sens, missing = D.optional("swingdrive.analysis.sensitivity", "sobol_indices")
-    if missing:
-        raise ConfigError(f"sensitivity unavailable: {missing.reason}")
+    from swingdrive.analysis import sensitivity as sens
+
     cfg = a.config_of(body)
     o = _study_options(body)
     model = "linear" if o["model"] == "exact" else o["model"]
@@ -537,9 +514,8 @@ def sensitivity(body: Any = Body(None)):
 def allocate(body: Any = Body(None)):
     """Cheapest tolerances meeting the page's budget at the page's yield target."""
     a = _app()
-    al, missing = D.optional("swingdrive.analysis.allocation", "allocate")
-    if missing:
-        raise ConfigError(f"allocation unavailable: {missing.reason}")
+    from swingdrive.analysis import allocation as al
+
     cfg = a.config_of(body)
     o = _study_options(body)
     if not o["spec_arcsec"]:
@@ -607,9 +583,7 @@ def page_message(msg: str) -> str:
 def rig_mapped(request: Request, file: UploadFile = File(...), config: str = Form("{}"), mapping: str = Form("{}")):
     """:func:`swingdrive.rig.analysis.analyze_file` with the page's column mapping, then the comparison."""
     a = _app()
-    rig, missing = D.optional("swingdrive.rig.analysis", "analyze_file")
-    if missing:
-        raise ConfigError(f"rig analysis unavailable: {missing.reason}")
+    from swingdrive.rig import analysis as rig
     from swingdrive.rig.io import Encoder, ReadOptions
 
     try:
@@ -663,13 +637,9 @@ def rig_mapped(request: Request, file: UploadFile = File(...), config: str = For
     summary = an.to_dict()
     summary["source"] = name
     out = {"id": rid, "summary": summary, "curves": [], "comparison": None, "message": ""}
-    cmp, missing = D.optional("swingdrive.rig.compare", "compare_with_model")
-    step = lambda n: max(1, int(math.ceil(n / a.MAX_CURVE_POINTS)))
-    if cmp is None:
-        k = step(an.angle_deg.size)
-        out["curves"].append({"name": "rig", "label": "rig, synchronous average", "x": an.angle_deg[::k], "y": an.sync_te_deg[::k] * 3600.0})
-        out["message"] = missing.note()
-        return ok(out)
+    from swingdrive.rig import compare as cmp
+
+    step = lambda n: max(1, int(math.ceil(n / a.MAX_CURVE_POINTS)))  # noqa: E731
     combine = "loaded" if o["combine"] == "single" else o["combine"]
     c = cmp.compare_with_model(an, cfg.design, a._errors_of(cfg), model=o["model"], combine=combine)
     k = step(c.angle_deg.size)
@@ -717,8 +687,7 @@ def paper(body: Any = Body(None)):
 @router.get("/api/features")
 def features():
     """Optional parts of the library the page can show (the loaded drive, the design rules)."""
-    return {"load": D.optional("swingdrive.load", "datasheet", "load_spec_from_table")[0] is not None,
-            "checks": D.optional("swingdrive.checks", "design_checks")[0] is not None}
+    return {"load": True, "checks": True}  # every part of the library is installed (a broken import fails)
 
 
 def load_spec_of(body):
@@ -735,16 +704,30 @@ def load_spec_of(body):
 def loaded_drive(body: Any = Body(None)):
     """The loaded drive's datasheet (:func:`swingdrive.load.datasheet`): torque-angle curve, load sharing
     (force per tooth over a ring revolution), contact pressure over the cycle against the allowable."""
-    mod, missing = D.optional("swingdrive.load", "datasheet")
-    if missing:
-        raise ConfigError(f"loaded drive unavailable: {missing.reason}")
+    from swingdrive import load as mod
+
     a = _app()
     cfg = a.config_of(body)
     o = a._te_options(a.options_of(body))
     spec, _ = load_spec_of(body)
     errors = a._errors_of(cfg)
-    ds = mod.datasheet(cfg.design, spec, errors, model=o["model"])
+    note = ""
+    try:
+        ds = mod.datasheet(cfg.design, spec, errors, model=o["model"])
+    except ConfigError as exc:
+        if spec.rated_torque is not None or "no torque capacity" not in str(exc):
+            raise
+        # the errors' preload alone exceeds the allowable pressure (capacity 0): state the datasheet at the
+        # working torque, as the report does, and say so on the page
+        import dataclasses
+
+        ds = mod.datasheet(cfg.design, dataclasses.replace(spec, rated_torque=spec.torque), errors, model=o["model"])
+        note = (f"The drive has no torque capacity: the preload of its errors alone exceeds the allowable pressure "
+                f"({spec.allowable_pressure:g} MPa). The datasheet takes the working torque {spec.torque:g} N·m as the "
+                f"rated torque; give a rated torque to choose another.")
     out = ds.to_dict(arrays=True)
+    if note:
+        out["warnings"] = [note] + list(out.get("warnings") or [])
     ring = np.degrees(ds.te_wg_angle / cfg.design.signed_ratio)
     step = max(1, int(math.ceil(ring.size / 1500)))  # ~1500 points per curve: smooth, light
     sl = slice(None, None, step)
