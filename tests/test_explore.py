@@ -31,7 +31,6 @@ from swingdrive.explore.objectives import (
     OBJECTIVES,
     evaluate,
     evaluate_design,
-    load_available,
 )
 from swingdrive.explore.requirement import paper_requirement, requirement_from_dict
 from swingdrive.explore.search import InfeasibleRequirement, non_dominated, optimize
@@ -293,7 +292,6 @@ def test_cli_sweep_bad_param(capsys, param, match):
     assert code == 2 and match in err and err.count("\n") == 1
 
 
-@pytest.mark.skipif(not load_available(), reason="needs the loaded-drive model (issue 9)")
 def test_loaded_objectives_front():
     req = paper_requirement()
     names = ("outer_diameter", "torque_capacity", "lost_motion_p99")
@@ -306,7 +304,6 @@ def test_loaded_objectives_front():
         assert again.objectives == ev.objectives
 
 
-@pytest.mark.skipif(not load_available(), reason="needs the loaded-drive model (issue 9)")
 def test_stacked_lost_motion_equals_the_datasheet_per_assembly():
     """The one-solve lost-motion sample is, assembly by assembly, swingdrive.load.datasheet's lost motion
     (linear per-tooth model): the stacking is exact, so only round-off may differ (1e-12 arcmin on ~1 arcmin)."""
@@ -324,7 +321,7 @@ def test_stacked_lost_motion_equals_the_datasheet_per_assembly():
 
 def test_dask_scheduler_gives_the_same_front(small_front):
     """Evaluations on a Dask LocalCluster: the same front as in-process for the same seed."""
-    distributed = pytest.importorskip("distributed")
+    import distributed
     req, res = small_front
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False, dashboard_address=None) as cl:
         with distributed.Client(cl) as client:
@@ -342,7 +339,6 @@ def test_a_requirement_the_paper_drive_cannot_meet(capsys, tmp_path):
     assert all(ev.params["ring_teeth"] == 8 * ev.params["waves"] for ev in res.designs)
 
 
-@pytest.mark.skipif(not load_available(), reason="needs the loaded-drive model (issue 9)")
 def test_sweep_uses_the_config_load_table(tmp_path, capsys):
     """A sweep of a config with [load] face_width = 14 mm reports the library's torque capacity of that
     loaded drive at each grid point (same model, same positions: equal to round-off)."""
@@ -374,13 +370,12 @@ def test_infeasibility_message_when_constraints_conflict():
     assert "transmission angle" not in msg
 
 
-@pytest.mark.skipif(not load_available(), reason="needs the loaded-drive model (issue 9)")
 def test_lost_motion_sample_equals_the_loaded_tolerance_monte_carlo():
     """Two implementations of the same figure: the objective's stacked solve and issue 9's loaded Monte
     Carlo (analysis.load_tolerance) on the same assemblies and the 36 datasheet positions agree to round-off."""
     from dataclasses import replace
 
-    la = pytest.importorskip("swingdrive.analysis.load_tolerance")
+    from swingdrive.analysis import load_tolerance as la
     from swingdrive.analysis.tolerance import tolerances_from_table
     from swingdrive.explore import loaded
 

@@ -257,7 +257,6 @@ def test_a_malformed_scheduler_address_fails_at_once(capsys, address):
 
 
 def test_scheduler_local_starts_a_local_cluster_with_the_same_result():
-    pytest.importorskip("distributed")
     from swingdrive.analysis.tolerance import monte_carlo
 
     # The streams of assembly i do not depend on where its chunk runs: identical statistics.

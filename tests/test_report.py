@@ -4,6 +4,7 @@ user mistakes as messages."""
 from __future__ import annotations
 
 import base64
+import os
 import re
 import shutil
 import struct
@@ -191,10 +192,20 @@ def _png_size(path):
     return struct.unpack(">II", head[16:24])
 
 
-@pytest.mark.skipif(shutil.which("pdftoppm") is None, reason="needs poppler's pdftoppm")
+def _need_poppler(tool):
+    """poppler's tools render and read the PDF: a local run without them skips (saying how to install),
+    CI (``CI=true``, as ``.ci/run`` sets and installs them) fails, so that a green CI has read the pages."""
+    if shutil.which(tool) is None:
+        why = f"needs poppler's {tool} (Debian/Ubuntu: apt-get install poppler-utils)"
+        if os.environ.get("CI", "").strip().lower() in ("1", "true", "yes"):
+            pytest.fail(f"{why}; CI must run this test", pytrace=False)
+        pytest.skip(why)
+
+
 def test_pdf_pages_are_a4_and_counted(tol_report, tmp_path):
     """Render every page with pdftoppm at 72 dpi (1 px per point): A4 is 595.28 x 841.89 pt, which
     pdftoppm rounds up to 596 x 842 px (a pixel of rounding either way is allowed)."""
+    _need_poppler("pdftoppm")
     result, html = tol_report
     subprocess.run(["pdftoppm", "-png", "-r", "72", result["pdf"], str(tmp_path / "page")], check=True, timeout=120)
     pages = sorted(tmp_path.glob("page-*.png"))
@@ -206,8 +217,8 @@ def test_pdf_pages_are_a4_and_counted(tol_report, tmp_path):
     assert result["figures"] == html.count("<figure>")
 
 
-@pytest.mark.skipif(shutil.which("pdftotext") is None, reason="needs poppler's pdftotext")
 def test_pdf_title_block_header_and_page_numbers(tol_report, tmp_path):
+    _need_poppler("pdftotext")
     result, _ = tol_report
     txt = tmp_path / "r.txt"
     subprocess.run(["pdftotext", "-layout", result["pdf"], str(txt)], check=True, timeout=60)

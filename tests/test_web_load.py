@@ -29,9 +29,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-pytest.importorskip("fastapi", reason="the web app needs fastapi")
-pytest.importorskip("uvicorn", reason="the load test serves the app with uvicorn")
-
 CLIENTS, REQUESTS = 20, 10  # 200 requests per round: enough to overlap every endpoint on a 2-core machine
 HOST = "127.0.0.1"
 ROUNDS = 2

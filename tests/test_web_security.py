@@ -9,17 +9,13 @@ import json
 import string
 
 import pytest
+from fastapi.testclient import TestClient
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
-pytest.importorskip("fastapi", reason="the web app needs fastapi")
-pytest.importorskip("httpx", reason="FastAPI's TestClient needs httpx")
-
-from fastapi.testclient import TestClient  # noqa: E402
-from hypothesis import HealthCheck, given, settings  # noqa: E402
-from hypothesis import strategies as st  # noqa: E402
-
-from swingdrive.exceptions import ConfigError  # noqa: E402
-from swingdrive.web.app import create_app  # noqa: E402
-from swingdrive.web.validate import safe_filename  # noqa: E402
+from swingdrive.exceptions import ConfigError
+from swingdrive.web.app import create_app
+from swingdrive.web.validate import safe_filename
 
 # an order-2 deviation of the WG body (2 lobes): a loaded TE of ~1 arcsec peak-to-peak (an order-1 one cancels)
 TABLE = "angle_deg,deviation_mm\n0,0\n45,0.001\n90,0\n135,-0.001\n180,0\n225,0.001\n270,0\n315,-0.001\n"

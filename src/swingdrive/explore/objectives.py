@@ -74,24 +74,15 @@ KINEMATIC_DEFAULT = ("outer_diameter", "min_transmission_angle", "undercut_margi
 LOADED_DEFAULT = ("outer_diameter", "torque_capacity", "lost_motion_p99")
 
 
-def load_available() -> bool:
-    """The loaded-drive model (issue 9, :mod:`swingdrive.load`) is part of this installation."""
-    try:
-        from swingdrive import load
-    except ImportError:
-        return False
-    return all(hasattr(load, n) for n in ("LoadSpec", "torque_capacity", "datasheet"))
-
-
 def default_objectives() -> tuple:
-    """Outer diameter, torque capacity, lost motion (needs :mod:`swingdrive.load`; else the kinematic three)."""
-    return LOADED_DEFAULT if load_available() else KINEMATIC_DEFAULT
+    """Outer diameter, torque capacity, lost motion (the loaded drive, :mod:`swingdrive.load`)."""
+    return LOADED_DEFAULT
 
 
 def uses_load(requirement, objectives) -> bool:
     """The loaded drive is evaluated: a load objective is asked for, or a lost-motion budget given."""
-    return load_available() and (any(OBJECTIVES[n].needs_load for n in objectives)
-                                 or requirement.lost_motion_budget_arcmin is not None)
+    return (any(OBJECTIVES[n].needs_load for n in objectives)
+            or requirement.lost_motion_budget_arcmin is not None)
 
 
 def parse_objectives(text_or_list, where: str = "--objectives", minimum: int = 1, maximum: int = 3) -> tuple:
@@ -108,9 +99,6 @@ def parse_objectives(text_or_list, where: str = "--objectives", minimum: int = 1
         raise ConfigError(f"{where}={text_or_list!r}: at most {maximum} (a front of more objectives is not readable)")
     if len(names) < minimum:
         raise ConfigError(f"{where}={text_or_list!r}: give at least {minimum} objectives (a front needs a trade-off)")
-    if any(OBJECTIVES[n].needs_load for n in names) and not load_available():
-        raise ConfigError(f"{where}: {', '.join(n for n in names if OBJECTIVES[n].needs_load)} need the loaded-drive "
-                          f"model (swingdrive.load), which is not installed")
     return tuple(names)
 
 

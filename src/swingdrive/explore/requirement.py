@@ -257,10 +257,8 @@ def requirement_from_dict(data: dict, path: Path | None = None) -> Requirement:
         if key in load:
             raise ConfigError(f"[load].{key}: set it in [requirement] or [bounds] of a requirement file, not in [load]")
     if load:
-        try:
-            from swingdrive.load import load_spec_from_table
-        except ImportError:
-            raise ConfigError("[load]: needs the loaded-drive model (swingdrive.load), which is not installed") from None
+        from swingdrive.load import load_spec_from_table
+
         load_spec_from_table(dict(load, face_width=ref["face_width"], rated_torque=vals["rated_torque"],
                                   allowable_pressure=vals["allowable_pressure"]))
     return Requirement(
