@@ -10,23 +10,12 @@ import time
 
 import numpy as np
 import pytest
-from fastapi.testclient import TestClient  # fastapi and httpx are in the test extra: a missing one is a failure
 
 from swingdrive.design import Design
-from swingdrive.web.app import create_app
 
 ARCSEC = 180 / math.pi * 3600
-
-
-@pytest.fixture(scope="module")
-def client():
-    with TestClient(create_app(), raise_server_exceptions=False) as c:
-        yield c
-
-
-@pytest.fixture(scope="module")
-def defaults(client):
-    return client.get("/api/defaults").json()
+# the `client` (TestClient; fastapi and httpx are in the test extra: a missing one is a failure) and
+# `defaults` fixtures: tests/conftest.py
 
 
 def form_body(defaults, **design):

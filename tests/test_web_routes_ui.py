@@ -12,24 +12,11 @@ import pytest
 pytest.importorskip("fastapi", reason="the web app needs fastapi")
 pytest.importorskip("httpx", reason="FastAPI's TestClient needs httpx")
 
-from fastapi.testclient import TestClient
 
 from swingdrive.config import loads_config
 from swingdrive.design import Design
-from swingdrive.web.app import create_app
 
 ARCSEC = 180 / math.pi * 3600
-
-
-@pytest.fixture(scope="module")
-def client():
-    with TestClient(create_app(), raise_server_exceptions=False) as c:
-        yield c
-
-
-@pytest.fixture(scope="module")
-def defaults(client):
-    return client.get("/api/defaults").json()
 
 
 def body(defaults, errors=None, **options):

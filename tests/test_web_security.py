@@ -13,22 +13,14 @@ import pytest
 pytest.importorskip("fastapi", reason="the web app needs fastapi")
 pytest.importorskip("httpx", reason="FastAPI's TestClient needs httpx")
 
-from fastapi.testclient import TestClient  # noqa: E402
 from hypothesis import HealthCheck, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
 from swingdrive.exceptions import ConfigError  # noqa: E402
-from swingdrive.web.app import create_app  # noqa: E402
 from swingdrive.web.validate import safe_filename  # noqa: E402
 
 # an order-2 deviation of the WG body (2 lobes): a loaded TE of ~1 arcsec peak-to-peak (an order-1 one cancels)
 TABLE = "angle_deg,deviation_mm\n0,0\n45,0.001\n90,0\n135,-0.001\n180,0\n225,0.001\n270,0\n315,-0.001\n"
-
-
-@pytest.fixture(scope="module")
-def client():
-    with TestClient(create_app(), raise_server_exceptions=False) as c:
-        yield c
 
 
 def error_body(r, status=422):
