@@ -228,10 +228,14 @@ class StudyJob:
         if self.cancel_event.is_set():
             raise StudyCancelled()
 
+    def _compute(self) -> dict:
+        """The study and its result for the page (JSON-able); a subclass may run another study."""
+        res = run_study(self.cfg, self.opts, self._tick)
+        return study_json(res, self.opts)
+
     def _run(self):
         try:
-            res = run_study(self.cfg, self.opts, self._tick)
-            self.result = study_json(res, self.opts)
+            self.result = self._compute()
             self.state = "done"
         except StudyCancelled:
             self.state = "cancelled"

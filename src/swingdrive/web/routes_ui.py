@@ -429,31 +429,16 @@ class FullStudyJob:
         class Job(a.StudyJob):
             raw = None
 
-            def _run(self):
-                try:
-                    from swingdrive.analysis import tolerance as tol
+            def _compute(self):  # run, states, cancel and errors: StudyJob._run
+                from swingdrive.analysis import tolerance as tol
 
-                    spec = tol.tolerances_from_table(self.cfg.tolerances, self.cfg.design)
-                    o = self.opts
-                    res = tol.monte_carlo(self.cfg.design, spec, samples=o["samples"], seed=o["seed"], model=o["model"],
-                                          combine=o["combine"], callback=self._tick,
-                                          spec_rad=o["spec_arcsec"] / ARCSEC_PER_RAD if o["spec_arcsec"] else None)
-                    self.raw = res
-                    self.result = full_study_json(res, o)
-                    self.state = "done"
-                except a.StudyCancelled:
-                    self.state = "cancelled"
-                    self.message = f"cancelled after {self.done} of {self.total} assemblies"
-                except SwingdriveError as exc:
-                    self.state = "error"
-                    self.message = str(exc)
-                except Exception as exc:  # a bug: report it on the page, keep serving
-                    self.state = "error"
-                    self.message = f"internal error: {type(exc).__name__}: {exc}"
-                finally:
-                    import time
-
-                    self.elapsed = time.monotonic() - self.started
+                spec = tol.tolerances_from_table(self.cfg.tolerances, self.cfg.design)
+                o = self.opts
+                res = tol.monte_carlo(self.cfg.design, spec, samples=o["samples"], seed=o["seed"], model=o["model"],
+                                      combine=o["combine"], callback=self._tick,
+                                      spec_rad=o["spec_arcsec"] / ARCSEC_PER_RAD if o["spec_arcsec"] else None)
+                self.raw = res
+                return full_study_json(res, o)
 
         return Job(cfg, opts)
 
