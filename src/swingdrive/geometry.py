@@ -345,7 +345,18 @@ def clearances(design, samples: int = 720) -> Clearances:
         d10 = _segment_distance(o1[:, 0], o2[None, 1], o1[:, 1])
         roller_rod = float(min(d01.min(), d10.min()) - r)
         rods_cross = bool(np.any(_segments_intersect(o2[None, 0], o1[:, 0], o2[None, 1], o1[:, 1])))
-    # Rod 0 against the wave generator, in the WG body frame.
+    return Clearances(roller_gap, roller_rod, rods_cross, _rod_wg_clearance(design, phi, o1, o2))
+
+
+def _rod_wg_clearance(design, phi, o1, o2) -> float:
+    """Smallest radial clearance [mm] between rod 0 (outside its roller) and the WG actual profile.
+
+    Compared in the WG body frame, in polar form, the profile sampled at :data:`CYCLE_SAMPLES` per lobe.
+    ``phi`` [rad]: WG angles (n,); ``o1`` [mm]: roller centres (n, k, 2); ``o2`` [mm]: pivots (k, 2);
+    tooth 0 is column 0. Negative is penetration. Shared by :func:`clearances` and
+    :func:`swingdrive.explore.rules.clearance_margins`.
+    """
+    zh, r = design.waves, design.roller_radius
     wg_u = np.linspace(0.0, 2.0 * np.pi, CYCLE_SAMPLES, endpoint=False)
     wg = actual_profile(design, wg_u, "wg")
     wg_ang = np.mod(np.arctan2(wg[:, 1], wg[:, 0]), 2.0 * np.pi)
@@ -363,8 +374,7 @@ def clearances(design, samples: int = 720) -> Clearances:
     body = rotate(pts, -phi[:, None])
     ang = np.mod(np.arctan2(body[..., 1], body[..., 0]), 2.0 * np.pi)
     rad_wg = np.interp(ang, wg_ang, wg_rad, period=2.0 * np.pi)
-    rod_wg = float((np.linalg.norm(body, axis=-1) - rad_wg).min())
-    return Clearances(roller_gap, roller_rod, rods_cross, rod_wg)
+    return float((np.linalg.norm(body, axis=-1) - rad_wg).min())
 
 
 def check_clearances(design, samples: int = 720) -> None:

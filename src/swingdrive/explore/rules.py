@@ -37,10 +37,9 @@ import numpy as np
 
 from swingdrive.design import Design
 from swingdrive.geometry import (
-    CYCLE_SAMPLES,
+    _rod_wg_clearance,
     _segment_distance,
     _segments_intersect,
-    actual_profile,
     pin_tooth0,
     rotate,
 )
@@ -136,22 +135,7 @@ def clearance_margins(design, samples: int = CLEARANCE_SAMPLES) -> dict:
             out["rods_cross"] = float(dd.min())
     else:
         out.update(roller_gap=math.inf, rod_roller=math.inf, rods_cross=math.inf)
-    wg_u = np.linspace(0.0, 2.0 * np.pi, CYCLE_SAMPLES, endpoint=False)
-    wg = actual_profile(design, wg_u, "wg")
-    wg_ang = np.mod(np.arctan2(wg[:, 1], wg[:, 0]), 2.0 * np.pi)
-    wg_rad = np.linalg.norm(wg, axis=-1)
-    lobes = np.arange(zh)
-    wg_ang = np.mod(wg_ang[None, :] - 2.0 * np.pi * lobes[:, None] / zh, 2.0 * np.pi).ravel()
-    wg_rad = np.broadcast_to(wg_rad, (zh, wg_rad.size)).ravel()
-    order = np.argsort(wg_ang)
-    wg_ang, wg_rad = wg_ang[order], wg_rad[order]
-    l = design.rod_length
-    frac = np.linspace(0.0, max(0.0, 1.0 - r / l), 16)
-    pts = o2[None, None, 0] + frac[None, :, None] * (o1[:, None, 0] - o2[None, None, 0])
-    body = rotate(pts, -phi[:, None])
-    ang = np.mod(np.arctan2(body[..., 1], body[..., 0]), 2.0 * np.pi)
-    rad_wg = np.interp(ang, wg_ang, wg_rad, period=2.0 * np.pi)
-    out["rod_wg"] = float((np.linalg.norm(body, axis=-1) - rad_wg).min())
+    out["rod_wg"] = _rod_wg_clearance(design, phi, o1, o2)
     return out
 
 
