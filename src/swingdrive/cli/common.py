@@ -127,6 +127,22 @@ def print_json(obj) -> None:
     sys.stdout.write("\n")
 
 
+def plot_and_json(result, args, png, module: str, function: str) -> bool:
+    """Draw ``result`` to ``png`` (if given) and print its ``to_dict()`` under ``--json``.
+
+    The plot function ``module.function(result, png)`` is imported only when a plot is asked for
+    (Matplotlib stays out of a plain run). Returns True when the JSON went out: the command is done.
+    """
+    if png:
+        import importlib
+
+        getattr(importlib.import_module(module), function)(result, png)
+    if args.json:
+        print_json(result.to_dict())
+        return True
+    return False
+
+
 def print_table(rows, headers=None) -> None:
     """Plain aligned text table on stdout."""
     rows = [[str(c) for c in row] for row in rows]

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 
-from swingdrive.cli.common import bounded_number, out_path, plot_path, print_json, print_table
+from swingdrive.cli.common import bounded_number, out_path, plot_and_json, plot_path, print_json, print_table
 from swingdrive.constants import ARCSEC_PER_DEG, DRIVE_COMBINES, FIRST_ORDER_MODELS, LINEAR_COMBINES, MODELS
 from swingdrive.exceptions import ConfigError
 
@@ -254,12 +254,7 @@ def cmd_identify(args) -> int:
     ident = identify_errors(r, cfg.design, groups=groups, prior_mm=args.prior_mm, regularization=args.regularization,
                             model=args.model, combine=args.combine, input_accuracy_arcsec=args.input_accuracy_arcsec,
                             output_accuracy_arcsec=args.output_accuracy_arcsec)
-    if png:
-        from swingdrive.rig.plot import plot_identification
-
-        plot_identification(ident, png)
-    if args.json:
-        print_json(ident.to_dict())
+    if plot_and_json(ident, args, png, "swingdrive.rig.plot", "plot_identification"):
         return 0
     print(f"rig identify: {r.source}: {ident.n_points} TE points, orders up to {ident.n_orders}, {len(ident.names)} parameters "
           f"({ident.model} model, {ident.combine} teeth), prior {ident.prior_mm:g} mm")

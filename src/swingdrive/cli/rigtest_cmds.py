@@ -11,7 +11,7 @@ Registered into the ``rig`` group by :mod:`swingdrive.cli.rig_cmds`. The command
 
 from __future__ import annotations
 
-from swingdrive.cli.common import plot_path, print_json, print_table
+from swingdrive.cli.common import plot_and_json, plot_path, print_json, print_table
 from swingdrive.exceptions import DataError
 
 
@@ -19,26 +19,36 @@ def _fmt(v, spec=".4g"):
     return "-" if v is None else format(v, spec)
 
 
+def _tested(analyze):
+    """``analyze()``, with a bad recording's :class:`DataError` as the tests' own (``as_test_error``)."""
+    from swingdrive.rig.testio import as_test_error
+
+    try:
+        return analyze()
+    except DataError as exc:
+        raise as_test_error(exc) from None
+
+
+def _print_repairs_notes(r, args) -> None:
+    for line in r.repairs:
+        print(f"  repaired: {line}")
+    for line in r.notes:
+        print(f"  note: {line}")
+    if args.plot:
+        print(f"  plot: {args.plot}")
+
+
 def cmd_hysteresis(args) -> int:
     from swingdrive.cli.rig_cmds import _read_options
     from swingdrive.rig.hysteresis import analyze_hysteresis, parse_thresholds
-    from swingdrive.rig.testio import as_test_error
 
     png = plot_path(args.plot)
     from swingdrive.cli.datasheet_cmds import _refuse_overwrite
 
     _refuse_overwrite([("--plot", png)], [("FILE", args.file)])
     th = parse_thresholds(args.thresholds)
-    try:
-        r = analyze_hysteresis(args.file, args.rated_torque, th, _read_options(args))
-    except DataError as exc:
-        raise as_test_error(exc) from None
-    if png:
-        from swingdrive.rig.plot_tests import plot_hysteresis
-
-        plot_hysteresis(r, png)
-    if args.json:
-        print_json(r.to_dict())
+    r = _tested(lambda: analyze_hysteresis(args.file, args.rated_torque, th, _read_options(args)))
+    if plot_and_json(r, args, png, "swingdrive.rig.plot_tests", "plot_hysteresis"):
         return 0
     print(f"rig hysteresis: {r.source} ({r.rows_used} rows, rated torque {r.rated_torque_Nm:g} N m, "
           f"turning points {r.peak_torque_Nm[0]:.4g} / {r.peak_torque_Nm[1]:.4g} N m)")
@@ -59,35 +69,21 @@ def cmd_hysteresis(args) -> int:
     if r.cycles_used > 1:
         print_table([[str(c["cycle"]), _fmt(c["lost_motion_arcmin"]), _fmt(c["hysteresis_loss_arcmin"]), _fmt(c["rigidity_Nm_per_arcmin"])]
                      for c in r.per_cycle], ["cycle", "lost motion [arcmin]", "hysteresis loss [arcmin]", "rigidity [N m/arcmin]"])
-    for line in r.repairs:
-        print(f"  repaired: {line}")
-    for line in r.notes:
-        print(f"  note: {line}")
-    if args.plot:
-        print(f"  plot: {args.plot}")
+    _print_repairs_notes(r, args)
     return 0
 
 
 def cmd_bidirectional(args) -> int:
     from swingdrive.cli.rig_cmds import _load, _read_options
     from swingdrive.rig.bidirectional import analyze_bidirectional
-    from swingdrive.rig.testio import as_test_error
 
     png = plot_path(args.plot)
     from swingdrive.cli.datasheet_cmds import _refuse_overwrite
 
     _refuse_overwrite([("--plot", png)], [("FILE", args.file), ("--config", args.config)])
     cfg = _load(args)
-    try:
-        r = analyze_bidirectional(args.file, cfg.design, _read_options(args), bins_per_rev=args.bins_per_rev)
-    except DataError as exc:
-        raise as_test_error(exc) from None
-    if png:
-        from swingdrive.rig.plot_tests import plot_bidirectional
-
-        plot_bidirectional(r, png)
-    if args.json:
-        print_json(r.to_dict())
+    r = _tested(lambda: analyze_bidirectional(args.file, cfg.design, _read_options(args), bins_per_rev=args.bins_per_rev))
+    if plot_and_json(r, args, png, "swingdrive.rig.plot_tests", "plot_bidirectional"):
         return 0
     print(f"rig bidirectional: {r.source} ({r.rows_used} rows; {r.runs_forward} forward and {r.runs_backward} backward run(s) "
           f"over one output revolution, ratio {r.signed_ratio:g})")
@@ -100,12 +96,7 @@ def cmd_bidirectional(args) -> int:
         ["repeatability", _fmt(r.repeatability_arcsec), "arcsec", "largest spread across runs of one direction"],
     ]
     print_table(rows, ["figure", "value", "unit", "read as"])
-    for line in r.repairs:
-        print(f"  repaired: {line}")
-    for line in r.notes:
-        print(f"  note: {line}")
-    if args.plot:
-        print(f"  plot: {args.plot}")
+    _print_repairs_notes(r, args)
     return 0
 
 
