@@ -30,31 +30,36 @@ def plot_torque_angle(curve, ax=None, label=None, rated_torque=None):
     return ax
 
 
-def plot_load_sharing(ds, ax=None):
-    """Ring contact force of every tooth [N] over the WG angle [deg] at the datasheet's load torque."""
+def _wg_angle_axes(ds, ax):
+    """The axes (a new 8 x 3.5 in figure if None) and the WG angles [deg] of a datasheet's load-point curves."""
     if ax is None:
         _, ax = plt.subplots(figsize=(8, 3.5))
-    x = np.degrees(ds.te_wg_angle)
-    for j in range(ds.force_ring_N.shape[1]):
-        ax.plot(x, ds.force_ring_N[:, j], lw=0.8, label=f"tooth {j}")
+    return ax, np.degrees(ds.te_wg_angle)
+
+
+def _label_wg_axes(ax, ds, ylabel: str, what: str, legend: bool = False):
+    """WG-angle x label, ``ylabel``, the title "``what`` at <load torque> N·m", (a small legend) and the grid."""
     ax.set_xlabel("WG angle [deg]")
-    ax.set_ylabel("ring contact force [N]")
-    ax.set_title(f"load sharing at {ds.load_torque_Nm:g} N·m")
+    ax.set_ylabel(ylabel)
+    ax.set_title(f"{what} at {ds.load_torque_Nm:g} N·m")
+    if legend:
+        ax.legend(fontsize=8)
     ax.grid(True, lw=0.3)
     return ax
+
+
+def plot_load_sharing(ds, ax=None):
+    """Ring contact force of every tooth [N] over the WG angle [deg] at the datasheet's load torque."""
+    ax, x = _wg_angle_axes(ds, ax)
+    for j in range(ds.force_ring_N.shape[1]):
+        ax.plot(x, ds.force_ring_N[:, j], lw=0.8, label=f"tooth {j}")
+    return _label_wg_axes(ax, ds, "ring contact force [N]", "load sharing")
 
 
 def plot_contact_pressure(ds, ax=None):
     """Maximum Hertz pressure over the teeth [MPa] at the WG and the ring, against the allowable."""
-    if ax is None:
-        _, ax = plt.subplots(figsize=(8, 3.5))
-    x = np.degrees(ds.te_wg_angle)
+    ax, x = _wg_angle_axes(ds, ax)
     ax.plot(x, ds.pressure_wg_MPa.max(1), lw=1.0, label="WG contact")
     ax.plot(x, ds.pressure_ring_MPa.max(1), lw=1.0, label="ring contact")
     ax.axhline(ds.allowable_pressure_MPa, color="r", lw=0.8, ls="--", label="allowable")
-    ax.set_xlabel("WG angle [deg]")
-    ax.set_ylabel("max p0 [MPa]")
-    ax.set_title(f"Hertz pressure at {ds.load_torque_Nm:g} N·m")
-    ax.legend(fontsize=8)
-    ax.grid(True, lw=0.3)
-    return ax
+    return _label_wg_axes(ax, ds, "max p0 [MPa]", "Hertz pressure", legend=True)

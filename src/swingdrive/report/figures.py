@@ -244,33 +244,39 @@ def torque_angle_figure(ds):
     return finish(fig)
 
 
+def _ring_revolution_axes(ds, design, height_in: float):
+    """A chart over one ring revolution of a datasheet's working-torque curves: figure, axes and the
+    ring angles η [deg] of its WG positions."""
+    fig, ax = plt.subplots(figsize=(WIDTH_IN, height_in))
+    return fig, ax, np.degrees(ds.te_wg_angle) / design.ratio
+
+
+def _finish_ring_revolution(fig, ax, ylabel: str, y_from_zero: bool = False):
+    """Axis range 0..360 deg (and y from 0 if asked), labels, grid and legend of a :func:`_ring_revolution_axes` chart."""
+    ax.set_xlim(0, 360)
+    if y_from_zero:
+        ax.set_ylim(bottom=0)
+    ax.set_xlabel("ring angle η [deg]")
+    ax.set_ylabel(ylabel)
+    ax.grid(True, lw=0.3)
+    ax.legend()
+    return finish(fig)
+
+
 def load_sharing_figure(ds, design):
     """Ring contact force of each tooth over a ring revolution at the working torque."""
-    fig, ax = plt.subplots(figsize=(WIDTH_IN, 2.9))
-    eta = np.degrees(ds.te_wg_angle) / design.ratio
+    fig, ax, eta = _ring_revolution_axes(ds, design, 2.9)
     f = np.where(ds.force_ring_N > 0, ds.force_ring_N, np.nan)
     cmap = plt.get_cmap("tab10" if f.shape[1] <= 10 else "tab20")
     for j in range(f.shape[1]):
         ax.plot(eta, f[:, j], lw=0.9, color=cmap(j % cmap.N), label=f"tooth {j}")
-    ax.set_xlim(0, 360)
-    ax.set_xlabel("ring angle η [deg]")
-    ax.set_ylabel("ring contact force P_K [N]")
-    ax.grid(True, lw=0.3)
-    ax.legend()
-    return finish(fig)
+    return _finish_ring_revolution(fig, ax, "ring contact force P_K [N]")
 
 
 def pressure_figure(ds, design):
     """Largest Hertz pressure over the teeth, at the ring and at the WG, over a ring revolution, against the allowable."""
-    fig, ax = plt.subplots(figsize=(WIDTH_IN, 2.7))
-    eta = np.degrees(ds.te_wg_angle) / design.ratio
+    fig, ax, eta = _ring_revolution_axes(ds, design, 2.7)
     ax.plot(eta, ds.pressure_ring_MPa.max(axis=1), color="tab:red", lw=1.0, label="ring contact, largest over the teeth")
     ax.plot(eta, ds.pressure_wg_MPa.max(axis=1), color="tab:blue", lw=1.0, label="wave-generator contact")
     ax.axhline(ds.allowable_pressure_MPa, color="k", ls="--", lw=1.0, label=f"allowable {ds.allowable_pressure_MPa:g} MPa")
-    ax.set_xlim(0, 360)
-    ax.set_ylim(bottom=0)
-    ax.set_xlabel("ring angle η [deg]")
-    ax.set_ylabel("max. Hertz pressure p0 [MPa]")
-    ax.grid(True, lw=0.3)
-    ax.legend()
-    return finish(fig)
+    return _finish_ring_revolution(fig, ax, "max. Hertz pressure p0 [MPa]", y_from_zero=True)
