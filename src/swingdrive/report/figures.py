@@ -143,6 +143,18 @@ def te_groups_figure(results: dict):
     return finish(fig)
 
 
+def _finish_ring_revolution(fig, ax, ylabel: str, y_from_zero: bool = False):
+    """Axis range 0..360 deg (and y from 0 if asked), labels, grid and legend of a chart over one ring revolution."""
+    ax.set_xlim(0, 360)
+    if y_from_zero:
+        ax.set_ylim(bottom=0)
+    ax.set_xlabel("ring angle η [deg]")
+    ax.set_ylabel(ylabel)
+    ax.grid(True, lw=0.3)
+    ax.legend()
+    return finish(fig)
+
+
 def te_models_figure(results: dict):
     """The combined TE of each model overlaid, TE [arcsec] against the ring angle [deg]."""
     fig, ax = plt.subplots(figsize=(WIDTH_IN, 2.8))
@@ -152,12 +164,7 @@ def te_models_figure(results: dict):
         ys.append(y)
         ax.plot(x, y, lw=1.0, label=MODEL_NAMES.get(model, model), **MODEL_STYLE.get(model, {}))
     _scale_to(ax, ys)
-    ax.set_xlim(0, 360)
-    ax.set_xlabel("ring angle η [deg]")
-    ax.set_ylabel("TE [arcsec]")
-    ax.grid(True, lw=0.3)
-    ax.legend()
-    return finish(fig)
+    return _finish_ring_revolution(fig, ax, "TE [arcsec]")
 
 
 def paper_figure(curves: dict, group: str, models, stated: dict, ratio: float):
@@ -198,12 +205,7 @@ def paper_figure(curves: dict, group: str, models, stated: dict, ratio: float):
         for k, xv in enumerate(np.arange(step, 360.0, step)):
             ax.axvline(xv, color="0.5", lw=0.6, ls=":", label="half WG revolutions (Wei 2020: 2 equal changes per WG rev.)" if k == 0 else None)
     _scale_to(ax, ys)
-    ax.set_xlim(0, 360)
-    ax.set_xlabel("ring angle η [deg]")
-    ax.set_ylabel("TE [arcsec]")
-    ax.grid(True, lw=0.3)
-    ax.legend()
-    return finish(fig)
+    return _finish_ring_revolution(fig, ax, "TE [arcsec]")
 
 
 def histogram_figure(values_arcsec, xlabel: str, marks: dict | None = None):
@@ -249,18 +251,6 @@ def _ring_revolution_axes(ds, design, height_in: float):
     ring angles η [deg] of its WG positions."""
     fig, ax = plt.subplots(figsize=(WIDTH_IN, height_in))
     return fig, ax, np.degrees(ds.te_wg_angle) / design.ratio
-
-
-def _finish_ring_revolution(fig, ax, ylabel: str, y_from_zero: bool = False):
-    """Axis range 0..360 deg (and y from 0 if asked), labels, grid and legend of a :func:`_ring_revolution_axes` chart."""
-    ax.set_xlim(0, 360)
-    if y_from_zero:
-        ax.set_ylim(bottom=0)
-    ax.set_xlabel("ring angle η [deg]")
-    ax.set_ylabel(ylabel)
-    ax.grid(True, lw=0.3)
-    ax.legend()
-    return finish(fig)
 
 
 def load_sharing_figure(ds, design):
