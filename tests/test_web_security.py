@@ -9,22 +9,14 @@ import json
 import string
 
 import pytest
-from fastapi.testclient import TestClient
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from swingdrive.exceptions import ConfigError
-from swingdrive.web.app import create_app
 from swingdrive.web.validate import safe_filename
 
 # an order-2 deviation of the WG body (2 lobes): a loaded TE of ~1 arcsec peak-to-peak (an order-1 one cancels)
 TABLE = "angle_deg,deviation_mm\n0,0\n45,0.001\n90,0\n135,-0.001\n180,0\n225,0.001\n270,0\n315,-0.001\n"
-
-
-@pytest.fixture(scope="module")
-def client():
-    with TestClient(create_app(), raise_server_exceptions=False) as c:
-        yield c
 
 
 def error_body(r, status=422):

@@ -143,6 +143,18 @@ def te_groups_figure(results: dict):
     return finish(fig)
 
 
+def _finish_ring_revolution(fig, ax, ylabel: str, y_from_zero: bool = False):
+    """Axis range 0..360 deg (and y from 0 if asked), labels, grid and legend of a chart over one ring revolution."""
+    ax.set_xlim(0, 360)
+    if y_from_zero:
+        ax.set_ylim(bottom=0)
+    ax.set_xlabel("ring angle η [deg]")
+    ax.set_ylabel(ylabel)
+    ax.grid(True, lw=0.3)
+    ax.legend()
+    return finish(fig)
+
+
 def te_models_figure(results: dict):
     """The combined TE of each model overlaid, TE [arcsec] against the ring angle [deg]."""
     fig, ax = plt.subplots(figsize=(WIDTH_IN, 2.8))
@@ -152,12 +164,7 @@ def te_models_figure(results: dict):
         ys.append(y)
         ax.plot(x, y, lw=1.0, label=MODEL_NAMES.get(model, model), **MODEL_STYLE.get(model, {}))
     _scale_to(ax, ys)
-    ax.set_xlim(0, 360)
-    ax.set_xlabel("ring angle η [deg]")
-    ax.set_ylabel("TE [arcsec]")
-    ax.grid(True, lw=0.3)
-    ax.legend()
-    return finish(fig)
+    return _finish_ring_revolution(fig, ax, "TE [arcsec]")
 
 
 def paper_figure(curves: dict, group: str, models, stated: dict, ratio: float):
@@ -198,12 +205,7 @@ def paper_figure(curves: dict, group: str, models, stated: dict, ratio: float):
         for k, xv in enumerate(np.arange(step, 360.0, step)):
             ax.axvline(xv, color="0.5", lw=0.6, ls=":", label="half WG revolutions (Wei 2020: 2 equal changes per WG rev.)" if k == 0 else None)
     _scale_to(ax, ys)
-    ax.set_xlim(0, 360)
-    ax.set_xlabel("ring angle η [deg]")
-    ax.set_ylabel("TE [arcsec]")
-    ax.grid(True, lw=0.3)
-    ax.legend()
-    return finish(fig)
+    return _finish_ring_revolution(fig, ax, "TE [arcsec]")
 
 
 def histogram_figure(values_arcsec, xlabel: str, marks: dict | None = None):
@@ -244,33 +246,27 @@ def torque_angle_figure(ds):
     return finish(fig)
 
 
+def _ring_revolution_axes(ds, design, height_in: float):
+    """A chart over one ring revolution of a datasheet's working-torque curves: figure, axes and the
+    ring angles η [deg] of its WG positions."""
+    fig, ax = plt.subplots(figsize=(WIDTH_IN, height_in))
+    return fig, ax, np.degrees(ds.te_wg_angle) / design.ratio
+
+
 def load_sharing_figure(ds, design):
     """Ring contact force of each tooth over a ring revolution at the working torque."""
-    fig, ax = plt.subplots(figsize=(WIDTH_IN, 2.9))
-    eta = np.degrees(ds.te_wg_angle) / design.ratio
+    fig, ax, eta = _ring_revolution_axes(ds, design, 2.9)
     f = np.where(ds.force_ring_N > 0, ds.force_ring_N, np.nan)
     cmap = plt.get_cmap("tab10" if f.shape[1] <= 10 else "tab20")
     for j in range(f.shape[1]):
         ax.plot(eta, f[:, j], lw=0.9, color=cmap(j % cmap.N), label=f"tooth {j}")
-    ax.set_xlim(0, 360)
-    ax.set_xlabel("ring angle η [deg]")
-    ax.set_ylabel("ring contact force P_K [N]")
-    ax.grid(True, lw=0.3)
-    ax.legend()
-    return finish(fig)
+    return _finish_ring_revolution(fig, ax, "ring contact force P_K [N]")
 
 
 def pressure_figure(ds, design):
     """Largest Hertz pressure over the teeth, at the ring and at the WG, over a ring revolution, against the allowable."""
-    fig, ax = plt.subplots(figsize=(WIDTH_IN, 2.7))
-    eta = np.degrees(ds.te_wg_angle) / design.ratio
+    fig, ax, eta = _ring_revolution_axes(ds, design, 2.7)
     ax.plot(eta, ds.pressure_ring_MPa.max(axis=1), color="tab:red", lw=1.0, label="ring contact, largest over the teeth")
     ax.plot(eta, ds.pressure_wg_MPa.max(axis=1), color="tab:blue", lw=1.0, label="wave-generator contact")
     ax.axhline(ds.allowable_pressure_MPa, color="k", ls="--", lw=1.0, label=f"allowable {ds.allowable_pressure_MPa:g} MPa")
-    ax.set_xlim(0, 360)
-    ax.set_ylim(bottom=0)
-    ax.set_xlabel("ring angle η [deg]")
-    ax.set_ylabel("max. Hertz pressure p0 [MPa]")
-    ax.grid(True, lw=0.3)
-    ax.legend()
-    return finish(fig)
+    return _finish_ring_revolution(fig, ax, "max. Hertz pressure p0 [MPa]", y_from_zero=True)
