@@ -339,6 +339,9 @@ def create_app(workdir: str | Path | None = None) -> FastAPI:
     from swingdrive.web.routes_ui import router as ui_router  # the page's views, config files, full study
 
     app.include_router(ui_router)
+    from swingdrive.web.routes_explore import router as explore_router  # the design exploration tab
+
+    app.include_router(explore_router)
 
     @app.get("/api/version")
     def version():
