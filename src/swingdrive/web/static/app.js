@@ -119,6 +119,7 @@ function keys() {
     te: JSON.stringify([b.design, b.errors, o.model, o.combine, o.tooth]),
     study: JSON.stringify([b.design, b.tolerances, o.model, o.study_combine, o.samples, o.seed, o.spec, o.confidence, o.yield_target]),
     load: JSON.stringify([b.design, b.errors, o.model, b.load]),
+    explore: JSON.stringify([b.design, b.tolerances, b.load]),
   };
 }
 
@@ -762,6 +763,130 @@ async function runLoad() {
   finally { btn.disabled = false; }
 }
 
+// ---------------------------------------------------------------- design exploration: sweep and Pareto front
+function sweepControls() {
+  const slot = (k) => ({ name: val(`explore.${k}.name`), lo: val(`explore.${k}.lo`), hi: val(`explore.${k}.hi`), n: val(`explore.${k}.n`) });
+  const metrics = [...document.querySelectorAll('[name="explore.metric"]:checked')].map((e) => e.value);
+  return { p1: slot("p1"), p2: val("explore.p2.name") ? slot("p2") : null, metrics };
+}
+
+async function runSweep() {
+  clearErrors((f) => f && f.startsWith("explore"));
+  const btn = $("#sweep-run"); btn.disabled = true; $("#sweep-status").textContent = "sweeping...";
+  const k = keys(), t0 = performance.now();
+  try {
+    state.sweep = await api("/api/explore/sweep", { ...body(), explore: sweepControls() });
+    const sel = $("#sweep-shown"); sel.innerHTML = "";
+    for (const m of Object.keys(state.sweep.metrics)) { const o = document.createElement("option"); o.textContent = m; sel.appendChild(o); }
+    sel.parentElement.style.display = state.sweep.params.length < 2 ? "none" : "";
+    drawSweep();
+    stamp("#sweep-panel", "explore", k);
+    const n = state.sweep.valid.flat().length, bad = state.sweep.valid.flat().filter((v) => !v).length;
+    $("#sweep-status").textContent = `${n} points (${bad} invalid) in ${((performance.now() - t0) / 1000).toFixed(1)} s`;
+  } catch (e) {
+    if (e instanceof ApiError) showError(e.data.field, e.data.message, "explore.sweep"); else showGlobal(e.message);
+    $("#sweep-status").textContent = "";
+  } finally { btn.disabled = false; }
+}
+
+function drawSweep() {
+  const r = state.sweep, gd = $("#sweep-chart");
+  if (!r) return;
+  const [p, q] = r.params, ptitle = `${p.name} [${p.unit}]`;
+  if (!q) {
+    const names = Object.keys(r.metrics), n = names.length, gap = 0.06, h = (1 - gap * (n - 1)) / n;
+    const traces = [], layout = baseLayout(ptitle, "", { hovermode: "x unified", showlegend: true, height: Math.max(340, 200 * n) });
+    names.forEach((m, i) => {
+      const M = r.metrics[m], ax = i ? `y${i + 1}` : "y", key = i ? `yaxis${i + 1}` : "yaxis";
+      const good = M.values.map((v, j) => (r.valid[j] ? v : null)), bad = M.values.map((v, j) => (r.valid[j] ? null : v));
+      traces.push({ x: p.values, y: good, yaxis: ax, mode: "lines+markers", marker: { size: 5 }, name: `${m} [${M.unit}]`, line: { color: COLOURS[i % COLOURS.length] },
+        hovertemplate: `%{y:.5~g} ${M.unit}<extra>${m}</extra>` });
+      traces.push({ x: p.values, y: bad, yaxis: ax, mode: "markers", marker: { symbol: "x-open", size: 7, color: "#b00020" }, name: `${m}: invalid (undercut / not buildable)`,
+        showlegend: i === 0, legendgroup: "invalid", hovertemplate: `%{y:.5~g} ${M.unit} (invalid)<extra>${m}</extra>` });
+      layout[key] = { title: { text: `${m} [${M.unit}]`, font: { size: 11 } }, domain: [1 - (i + 1) * h - i * gap, 1 - i * (h + gap)], anchor: "x", exponentformat: "power" };
+    });
+    layout.xaxis.anchor = n > 1 ? `y${n}` : "y";
+    Plotly.react(gd, traces, layout, PLOT_CONFIG);
+    return;
+  }
+  const m = $("#sweep-shown").value || Object.keys(r.metrics)[0], M = r.metrics[m];
+  const qtitle = `${q.name} [${q.unit}]`;
+  // values[i][j]: i along the 1st parameter, j along the 2nd -> x = 1st, y = 2nd, z[j][i]
+  const z = q.values.map((_, j) => p.values.map((_, i) => M.values[i][j]));
+  const valid = q.values.map((_, j) => p.values.map((_, i) => (r.valid[i][j] ? 1 : 0)));
+  const traces = [
+    { type: "heatmap", x: p.values, y: q.values, z, colorscale: "Viridis", reversescale: M.sense === "min", colorbar: { title: { text: `${m} [${M.unit}]`, side: "right" } },
+      hovertemplate: `${p.name} %{x:.4~g} ${p.unit}<br>${q.name} %{y:.4~g} ${q.unit}<br>${m} %{z:.5~g} ${M.unit}<extra></extra>` },
+    { type: "contour", x: p.values, y: q.values, z: valid, showscale: false, hoverinfo: "skip", name: "validity boundary", showlegend: true,
+      contours: { coloring: "none", start: 0.5, end: 0.5, size: 1 }, line: { color: "#fff", width: 3, dash: "dash" } },
+  ];
+  Plotly.react(gd, traces, baseLayout(ptitle, qtitle, { hovermode: "closest", legend: { orientation: "h", y: -0.2 },
+    yaxis: { title: { text: qtitle } }, annotations: [{ xref: "paper", yref: "paper", x: 0, y: 1.06, showarrow: false, xanchor: "left",
+      text: "white dashed line: validity boundary (undercut / not buildable beyond it)", font: { size: 11 } }], margin: { l: 70, r: 20, t: 34, b: 40 } }), PLOT_CONFIG);
+}
+
+async function runPareto() {
+  clearErrors((f) => f && f.startsWith("explore"));
+  const btn = $("#pareto-run"); btn.disabled = true;
+  const t0 = performance.now(), st = $("#pareto-status");
+  const timer = setInterval(() => { st.textContent = `searching... ${((performance.now() - t0) / 1000).toFixed(0)} s`; }, 500);
+  st.textContent = "searching...";
+  try {
+    const ex = { objectives: val("explore.objectives"), population: val("explore.population"), generations: val("explore.generations"), seed: val("explore.seed") };
+    state.front = await api("/api/explore/optimize", { ...body(), explore: ex });
+    drawPareto();
+    const f = state.front;
+    st.textContent = `${f.designs.length} designs on the front (${f.front_size} non-dominated of ${f.feasible_evaluations} feasible, ${f.evaluations} evaluated) in ${f.seconds.toFixed(1)} s`;
+  } catch (e) {
+    if (e instanceof ApiError) showError(e.data.field, e.data.message, "explore"); else showGlobal(e.message);
+    st.textContent = "";
+  } finally { clearInterval(timer); btn.disabled = false; }
+}
+
+function objTitle(f, o) { return `${o} [${f.units[o]}] (${f.senses[o]})`; }
+
+function drawPareto() {
+  const f = state.front, gd = $("#pareto-chart");
+  if (!f) return;
+  const [a, b, c] = f.objectives, get = (o) => f.designs.map((d) => d.objectives[o]);
+  const hover = f.objectives.map((o) => `${o} %{customdata[${f.objectives.indexOf(o) + 1}]:.5~g} ${f.units[o]}`).join("<br>");
+  const front = { x: get(a), y: get(b), mode: "markers", type: "scatter", name: "Pareto front (click: load into the form)",
+    customdata: f.designs.map((d) => [d.index, ...f.objectives.map((o) => d.objectives[o])]),
+    marker: { size: 11, line: { width: 1, color: "#333" }, ...(c ? { color: get(c), colorscale: "Viridis", showscale: true, colorbar: { title: { text: `${c} [${f.units[c]}]`, side: "right" } } } : { color: "#1f77b4" }) },
+    hovertemplate: `design %{customdata[0]}<br>${hover}<extra></extra>` };
+  const P = f.paper.objectives;
+  const paper = { x: [P[a]], y: [P[b]], mode: "markers", type: "scatter", name: "the paper's drive (Wei 2020)", marker: { symbol: "star", size: 16, color: "#d62728", line: { width: 1, color: "#000" } },
+    hovertemplate: `the paper's drive<br>${f.objectives.map((o) => `${o} ${fmt(P[o])} ${f.units[o]}`).join("<br>")}<extra></extra>` };
+  Plotly.react(gd, [front, paper], baseLayout(objTitle(f, a), objTitle(f, b), { hovermode: "closest", yaxis: { title: { text: objTitle(f, b) } } }), PLOT_CONFIG);
+  gd.removeAllListeners && gd.removeAllListeners("plotly_click");
+  gd.on("plotly_click", (ev) => { const pt = ev.points.find((q) => q.curveNumber === 0); if (pt) loadFrontDesign(pt.customdata[0]); });
+  const marginNames = f.designs.length ? Object.keys(f.designs[0].margins).filter((m) => m !== "ratio") : [];  // the ratio is an equality: its margin is 0
+  table($("#pareto-table"), ["design", ...f.objectives.map((o) => `${o} [${f.units[o]}]`), "ring_teeth / waves", "r_c [mm]", "r [mm]", "A [rad]", "tightest margin (>= 0: met)", ""],
+    f.designs.map((d) => {
+      const tight = marginNames.reduce((best, m) => (best === null || d.margins[m] < d.margins[best] ? m : best), null);
+      return [d.index, ...f.objectives.map((o) => d.objectives[o]), `${d.design.ring_teeth} / ${d.design.waves}`, d.design.distribution_radius, d.design.roller_radius,
+        d.design.swing_coefficient, tight ? `${tight} ${fmt(d.margins[tight])}` : "", ""];
+    }));
+  const rows = $("#pareto-table").querySelectorAll("tr");
+  f.designs.forEach((d, i) => {
+    const cell = rows[i + 1] && rows[i + 1].lastElementChild;
+    if (!cell) return;
+    const btn = document.createElement("button"); btn.type = "button"; btn.textContent = "load"; btn.dataset.design = d.index;
+    btn.addEventListener("click", () => loadFrontDesign(d.index)); cell.appendChild(btn);
+  });
+}
+
+function loadFrontDesign(index) {
+  const d = state.front && state.front.designs.find((x) => x.index === index);
+  if (!d) return;
+  // only the design and its load figures change: the form's errors and tolerances stay as they are
+  for (const [k, v] of Object.entries(d.design)) setVal(`design.${k}`, v);
+  for (const [k, v] of Object.entries(d.load || {})) if (byName(`load.${k}`) && isScalar(v)) setVal(`load.${k}`, v);
+  setStatus(`loaded design ${index} of the Pareto front`);
+  onEdit();
+  saveUrl();
+}
+
 // ---------------------------------------------------------------- downloads and config files
 function saveBlob(blob, filename) {
   const a = document.createElement("a");
@@ -871,6 +996,10 @@ async function init() {
   $("#download-csv").addEventListener("click", () => download("/api/profile.csv", "swingdrive_profiles.csv"));
   $("#download-report").addEventListener("click", downloadReport);
   $("#load-run").addEventListener("click", runLoad);
+  $("#sweep-run").addEventListener("click", runSweep);
+  $("#sweep-shown").addEventListener("change", drawSweep);
+  $("#pareto-run").addEventListener("click", runPareto);
+  for (const e of document.querySelectorAll('[name^="explore.p"]')) e.addEventListener("change", () => clearErrors((f) => f && f.startsWith("explore")));
   for (const e of document.querySelectorAll('[name^="load."]')) { e.addEventListener("input", () => { markStale(); saveUrl(); }); e.addEventListener("change", () => { markStale(); saveUrl(); }); }
   await update();
 }
