@@ -483,3 +483,52 @@ def test_edit_to_chart_latency_is_measured(page):
     print(f"\nedit -> updated TE chart: linear {min(lin):.0f} ms (median {sorted(lin)[1]:.0f}), "
           f"exact {min(ex):.0f} ms (median {sorted(ex)[1]:.0f}); targets 300 ms and 1000 ms")
     assert all(x > 0 for x in lin + ex)
+
+
+def test_design_exploration_sweep_and_pareto_click_loads_the_design(page):
+    page.click("#tab-explore-button")
+    page.fill('[name="explore.p1.n"]', "6")
+    page.click("#sweep-run")
+    page.wait_for_function("document.querySelector('#sweep-status').textContent.includes('6 points')")
+    names = traces(page, "#sweep-chart")
+    assert "outer_diameter [mm]" in names and "min_transmission_angle [deg]" in names
+    ys = page.evaluate("document.querySelector('#sweep-chart').data[0].y")
+    assert len(ys) == 6
+    # a two-parameter sweep is a heat map with the validity boundary as a contour
+    page.select_option('[name="explore.p2.name"]', "roller_radius")
+    page.fill('[name="explore.p2.n"]', "4")
+    page.click("#sweep-run")
+    page.wait_for_function("document.querySelector('#sweep-status').textContent.includes('24 points')")
+    kinds = page.evaluate("document.querySelector('#sweep-chart').data.map(t => t.type)")
+    assert kinds == ["heatmap", "contour"]
+    # a bad control: the message next to it
+    page.fill('[name="explore.p1.n"]', "1")
+    page.click("#sweep-run")
+    page.wait_for_function("document.querySelector('[data-error-for=\"explore.p1\"]').textContent.includes('explore.p1.n')")
+    # a tiny search, then a click on a front point loads its design into the form
+    page.fill('[name="explore.population"]', "8")
+    page.fill('[name="explore.generations"]', "2")
+    page.click("#pareto-run")
+    page.wait_for_function("document.querySelector('#pareto-status').textContent.includes('designs on the front')",
+                           timeout=60_000)
+    before = page.evaluate("Object.fromEntries([...document.querySelectorAll('[name^=\"design.\"]')].map(e => [e.name, e.value]))")
+    target = page.evaluate("""(() => {
+        const gd = document.querySelector('#pareto-chart');
+        const t = gd.data[0], xa = gd._fullLayout.xaxis, ya = gd._fullLayout.yaxis;
+        const r = gd.getBoundingClientRect();
+        return t.x.map((x, i) => ({i, px: r.left + xa._offset + xa.l2p(x), py: r.top + ya._offset + ya.l2p(t.y[i]),
+                                   id: t.customdata[i][0]}));
+    })()""")
+    rows = page.evaluate("Array.from(document.querySelectorAll('#pareto-table tbody tr')).map(r => r.innerText)")
+    assert len(rows) == len(target)
+    changed = False
+    for pt in target:  # click each point until one whose design differs from the form's (the paper's drive)
+        page.mouse.click(pt["px"], pt["py"])
+        page.wait_for_function(f"document.querySelector('#status').textContent.includes('design {pt['id']} of the Pareto front') || document.querySelector('#status').textContent === 'up to date'")
+        after = page.evaluate("Object.fromEntries([...document.querySelectorAll('[name^=\"design.\"]')].map(e => [e.name, e.value]))")
+        if after != before:
+            changed = True
+            break
+    assert changed, "clicking the front's points never changed the form"
+    wait_up_to_date(page)  # the edit recomputes the outputs like any other
+    assert page.locator("#sweep-panel.stale").count() == 1  # the sweep was for the previous design
