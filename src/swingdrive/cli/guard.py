@@ -23,7 +23,8 @@ from swingdrive.io.safe_write import check_output, same_file
 # argparse destinations that name a file the command writes / reads
 OUTPUT_OPTIONS = ("out", "csv", "plot", "pdf_out", "html", "json_out", "out_dir", "save", "output")
 INPUT_OPTIONS = ("config", "file", "recording", "files", "recordings", "input", "table", "reference", "hysteresis", "spec",
-                 "requirement")
+                 "requirement", "front")
+INPUT_FOLDERS = ("front",)  # inputs that are folders (report --front: an optimize --out folder); their files are inputs
 FOLDER_OUTPUTS = {"paper": ("out",), "optimize": ("out",)}  # commands whose --out is a folder
 REFERENCE_KEYS = ("table", "file", "path", "recording")  # keys of a TOML config whose text value is a file it reads
 
@@ -67,6 +68,8 @@ def inputs_of(args) -> list:
             if isinstance(v, (str, os.PathLike)) and os.fspath(v):
                 opt = dest if dest in ("config", "file", "files") and not _given(f"--{dest}") else _option(dest, False)
                 inputs.append((opt, os.fspath(v)))
+                if dest in INPUT_FOLDERS and os.path.isdir(v):
+                    inputs.extend((f"{opt} {f.name}", str(f)) for f in sorted(Path(v).iterdir()) if f.is_file())
                 if dest == "config" or str(v).lower().endswith(".toml"):
                     inputs.extend(_config_references(os.fspath(v)))
     return inputs

@@ -32,7 +32,7 @@ def cmd_report(args) -> int:
     meta = report_meta_from_table(cfg.report).override(project=args.project, part=args.part, revision=args.revision,
                                                        author=args.author, date=args.date)
     opts = ReportOptions(model=args.model, combine=args.combine, tooth=args.tooth, step_deg=step, samples=args.samples,
-                         seed=args.seed, meta=meta)
+                         seed=args.seed, meta=meta, front=args.front)
     result = build_report(cfg, args.out, recording=args.recording, pdf=args.pdf, options=opts)
     if args.json:
         print_json(result)
@@ -101,6 +101,9 @@ def register(subparsers) -> None:
     p.add_argument("--out", default="report.html", help="HTML file to write (default report.html)")
     p.add_argument("--pdf", action="store_true", help="also write a PDF next to it (same name, .pdf)")
     p.add_argument("--recording", default=None, help="rig recording (CSV, CSV.gz, Parquet) to compare with")
+    p.add_argument("--front", default=None, metavar="DIR",
+                   help="a `swingdrive optimize --out` folder (front.csv, design_NNN.toml): adds the Design exploration "
+                        "section (Pareto plot, table of designs)")
     p.add_argument("--model", choices=MODELS, default="linear", help="TE model (default linear)")
     p.add_argument("--combine", choices=COMBINES, default="loaded", help="tooth combination (default loaded)")
     p.add_argument("--tooth", type=int, default=0, help="tooth followed with --combine single (default 0)")

@@ -167,6 +167,7 @@ class ReportOptions:
     paper_section: bool = True  # the paper's figures recomputed with its stated values
     meta: ReportMeta | None = None
     study: object | None = None  # a ToleranceResult already computed (the web page's study): reported as it is, no rerun
+    front: str | Path | None = None  # a `swingdrive optimize --out` folder: the "Design exploration" section
 
 
 # --- sections -------------------------------------------------------------------------------------
@@ -407,6 +408,10 @@ def collect_sections(cfg, recording=None, opts: ReportOptions | None = None) -> 
         sections.append(_omitted("tolerance", "Tolerance study", "No [tolerances] table in the config: tolerance study and sensitivity omitted."))
     if recording is not None:
         sections.append(OPT.rig_section(cfg, errors, recording, opts, req))
+    if opts.front is not None:
+        from swingdrive.report.sections_explore import front_section
+
+        sections.append(front_section(opts.front))
     sections.append(section_appendix(cfg, design_summary(cfg.design), design_checks(cfg.design), te))
     sections.insert(0, summary_section(req, meta))
     n = 0
@@ -491,6 +496,10 @@ def build_report(config=None, out="report.html", recording=None, pdf: bool = Fal
     if recording is not None and not Path(recording).is_file():
         raise ConfigError(f"--recording={str(recording)!r}: no such file")
     options = options or ReportOptions()
+    if options.front is not None:  # a bad folder fails before any work
+        from swingdrive.report.sections_explore import read_front
+
+        read_front(options.front)
     meta = (options.meta or report_meta_from_table(cfg.report)).with_date()
     options = ReportOptions(**{**options.__dict__, "meta": meta})
     title = title or "Transmission-error report"
