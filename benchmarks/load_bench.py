@@ -16,20 +16,12 @@ import argparse
 import time
 
 import numpy as np
+from timing import best_of, matmul_time  # benchmarks/timing.py, beside this script
 
 from swingdrive import PAPER_DESIGN
 from swingdrive.load import LoadSpec, datasheet, datasheet_positions, solve_load
 from swingdrive.load.solver import solve_tooth_set, tooth_set
 from swingdrive.te import paper_errors
-
-
-def _best_of(fn, repeat):
-    best = float("inf")
-    for _ in range(repeat):
-        t = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t)
-    return best
 
 
 def main(argv=None):
@@ -41,23 +33,22 @@ def main(argv=None):
     d = PAPER_DESIGN
     e = paper_errors(d).scaled(0.1)  # 0.6 um: an assembly without heavy preload, so the capacity search runs
     load = LoadSpec(rated_torque=100.0)
-    a = np.random.default_rng(0).standard_normal((512, 512))
-    t_mm = _best_of(lambda: a @ a, 5)
+    t_mm = matmul_time()
     print(f"baseline: 512x512 float64 matmul {t_mm * 1e3:.2f} ms ({2 * 512**3 / t_mm / 1e9:.1f} GFLOP/s)")
     phi = datasheet_positions(d, n_pos)
     torques = np.linspace(-100.0, 100.0, 81)
     n = n_pos * len(torques) * d.movable_teeth
     for label, errors in (("error-free", None), ("paper errors x0.1", e)):
         ts = tooth_set(d, load, phi, errors, "exact")
-        t = _best_of(lambda: solve_tooth_set(ts, load, torques), repeat)
+        t = best_of(lambda: solve_tooth_set(ts, load, torques), repeat)
         print(f"solve {label}: {n_pos} positions x 81 torques: {t * 1e3:.1f} ms, {t / t_mm:.0f} matmul-times, "
               f"{n / t / 1e6:.2f} M tooth-solves/s")
-    t = _best_of(lambda: solve_load(d, load, phi, torques, e, "exact"), repeat)
+    t = best_of(lambda: solve_load(d, load, phi, torques, e, "exact"), repeat)
     print(f"solve_load with exact per-tooth TE: {t * 1e3:.1f} ms, {t / t_mm:.0f} matmul-times")
-    t = _best_of(lambda: datasheet(d, load, e, "exact", wg_angle=phi), repeat)
+    t = best_of(lambda: datasheet(d, load, e, "exact", wg_angle=phi), repeat)
     print(f"datasheet ({n_pos} x 81, loaded TE over a ring revolution at 1 deg, capacity): {t:.3f} s "
           f"(goal < 1 s at 36 positions), {t / t_mm:.0f} matmul-times")
-    t = _best_of(lambda: datasheet(d, LoadSpec(), None, "exact", wg_angle=phi), repeat)
+    t = best_of(lambda: datasheet(d, LoadSpec(), None, "exact", wg_angle=phi), repeat)
     print(f"datasheet error-free, rated = capacity: {t:.3f} s, {t / t_mm:.0f} matmul-times")
     from swingdrive.analysis.load_tolerance import LoadedEvaluator, load_monte_carlo
     from swingdrive.analysis.tolerance import draw_assemblies, tolerances_from_table

@@ -10,21 +10,11 @@ of a baseline measured in the same process: a float64 512x512 matrix multiply.
 from __future__ import annotations
 
 import argparse
-import time
 
-import numpy as np
+from timing import best_of, matmul_time  # benchmarks/timing.py, beside this script
 
 from swingdrive import PAPER_DESIGN
 from swingdrive.te import paper_errors, transmission_error
-
-
-def _best_of(fn, repeat):
-    best = float("inf")
-    for _ in range(repeat):
-        t = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t)
-    return best
 
 
 def main(argv=None):
@@ -34,13 +24,12 @@ def main(argv=None):
     step = 1.0 if args.quick else 0.1
     repeat = 1 if args.quick else 3
     d, e = PAPER_DESIGN, paper_errors(PAPER_DESIGN)
-    a = np.random.default_rng(0).standard_normal((512, 512))
-    t_mm = _best_of(lambda: a @ a, 5)
+    t_mm = matmul_time()
     n_points = int(round(360 * d.ratio / step)) * d.movable_teeth
     print(f"grid: one ring revolution at {step} deg WG steps, {d.movable_teeth} teeth = {n_points} tooth-points")
     print(f"baseline: 512x512 float64 matmul {t_mm * 1e3:.2f} ms ({2 * 512**3 / t_mm / 1e9:.1f} GFLOP/s)")
     for model, goal in (("linear", 0.5), ("exact", 10.0)):
-        t = _best_of(lambda m=model: transmission_error(d, e, model=m, combine="loaded", step_deg=step), repeat)
+        t = best_of(lambda m=model: transmission_error(d, e, model=m, combine="loaded", step_deg=step), repeat)
         print(f"{model}: {t:.3f} s (goal < {goal} s at 0.1 deg), {t / t_mm:.0f} matmul-times, "
               f"{n_points / t / 1e6:.2f} M tooth-points/s")
 

@@ -245,13 +245,7 @@ class LoadedEvaluator:
         free = (hi - lo).reshape(n, n_pos) > 0
         out["pre"] = np.where(free, 0.0, sol.force_ring[:, 2, :].max(-1).reshape(n, n_pos)).max(1)
         # loaded TE: linearised, then exact where the linearised state loads another set of teeth
-        te_lin = z @ self.te_coeffs.T  # (n, n_pos) [rad], the part the errors add
-        s_lin = g - base.arm[None] * (self.te0[None, :] + te_lin)[..., None]
-        flip = (s_lin > 0) != self.loaded0[None]
-        # a tooth that changes side matters only if the force its approach stands for moves a
-        # noticeable part of the torque (teeth at a dwell flip on nanometres and carry nothing)
-        force = (np.abs(s_lin) / base.compliance[None]) ** (1.0 / base.exponent)
-        changed = (flip & (np.abs(base.arm)[None] * force > RESOLVE_REL * 1000.0 * max(abs(t_load), 1e-9))).any(axis=(1, 2))
+        te_lin, changed = self._linearised_te(z, g, t_load)
         te = te_lin.copy()
         if changed.any():
             idx = np.flatnonzero(changed)
@@ -262,6 +256,21 @@ class LoadedEvaluator:
         out["mean"] = te.mean(axis=1) / RAD_PER_ARCSEC
         return out
 
+
+    def _linearised_te(self, z, g, t_load):
+        """Loaded TE linearised about the error-free state, ``(n, n_pos)`` [rad] (the part the errors add),
+        and which assemblies load another set of teeth than that state, so must be solved exactly.
+
+        A tooth that changes side matters only if the force its approach stands for moves a noticeable
+        part of the torque (teeth at a dwell flip on nanometres and carry nothing).
+        """
+        base = self.base
+        te_lin = z @ self.te_coeffs.T
+        s_lin = g - base.arm[None] * (self.te0[None, :] + te_lin)[..., None]
+        flip = (s_lin > 0) != self.loaded0[None]
+        force = (np.abs(s_lin) / base.compliance[None]) ** (1.0 / base.exponent)
+        changed = (flip & (np.abs(base.arm)[None] * force > RESOLVE_REL * 1000.0 * max(abs(t_load), 1e-9))).any(axis=(1, 2))
+        return te_lin, changed
 
     def _warm_solve(self, g, rows, which, torque):
         """Exact mesh deviations [rad] (len(rows),) of assembly-position ``rows`` at ``torque`` [N·m],
@@ -300,11 +309,7 @@ class LoadedEvaluator:
             x = solve_tooth_set(ts, self.load, [0.0], pressures=False, x0=mid[:, None], width0=half[:, None])
             pre[tight] = x.force_ring[:, 0, :].max(-1)
         out["pre"] = pre.reshape(n, n_pos).max(1)
-        te_lin = z @ self.te_coeffs.T  # (n, n_pos) [rad], the part the errors add
-        s_lin = g - base.arm[None] * (self.te0[None, :] + te_lin)[..., None]
-        flip = (s_lin > 0) != self.loaded0[None]
-        force = (np.abs(s_lin) / base.compliance[None]) ** (1.0 / base.exponent)
-        changed = (flip & (np.abs(base.arm)[None] * force > RESOLVE_REL * 1000.0 * max(abs(t_load), 1e-9))).any(axis=(1, 2))
+        te_lin, changed = self._linearised_te(z, g, t_load)
         te = te_lin.copy()
         if changed.any():
             idx = np.flatnonzero(changed)
