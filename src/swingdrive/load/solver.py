@@ -357,9 +357,7 @@ def _bracketed_newton(ts: ToothSet, target, centre, width):
     hi = centre + width
     # a torque of one sign needs a tooth with a moment arm of that sign (one tooth in return cannot
     # drive the ring forward); such points have no equilibrium and are returned unsolved (NaN)
-    feasible = np.where(target > 0, (ts.arm > 0).any(1)[:, None], True) & np.where(
-        target < 0, (ts.arm < 0).any(1)[:, None], True)
-    target = np.where(feasible, target, 0.0)
+    feasible, target = _feasible_targets(ts, target)
     # from here on flat over (row, torque) pairs, iterating only the pairs not yet solved
     n_phi, n_t = target.shape
     rows = np.repeat(np.arange(n_phi), n_t)
@@ -405,6 +403,14 @@ def _bracketed_newton(ts: ToothSet, target, centre, width):
     return np.where(feasible, x, np.nan), done & feasible
 
 
+def _feasible_targets(ts: ToothSet, target):
+    """Which ``(row, torque)`` pairs have a tooth that can carry the torque's sign (``OT_s`` of that
+    sign), and the targets with the infeasible ones set to 0 so that the iteration stays finite there."""
+    feasible = np.where(target > 0, (ts.arm > 0).any(1)[:, None], True) & np.where(
+        target < 0, (ts.arm < 0).any(1)[:, None], True)
+    return feasible, np.where(feasible, target, 0.0)
+
+
 def _warm_newton(ts: ToothSet, target, x0, step0):
     """Safeguarded Newton from a good guess ``x0`` [rad], the bracket built as it goes.
 
@@ -416,9 +422,7 @@ def _warm_newton(ts: ToothSet, target, x0, step0):
     ~1e5 N·mm against each other, whose sum cannot be known better than that), or when the bracket
     is exhausted.
     """
-    feasible = np.where(target > 0, (ts.arm > 0).any(1)[:, None], True) & np.where(
-        target < 0, (ts.arm < 0).any(1)[:, None], True)
-    target = np.where(feasible, target, 0.0)
+    feasible, target = _feasible_targets(ts, target)
     n_phi, n_t = target.shape
     rows = np.repeat(np.arange(n_phi), n_t)
     tgt, x, step = target.ravel(), x0.ravel().copy(), np.abs(step0.ravel()) + 1e-12
