@@ -100,9 +100,8 @@ def mutate(text: str, rng: random.Random) -> str:
 # --- classes --------------------------------------------------------------------------------------
 
 def fuzz_configs(n, rng, work):
-    from swingdrive.config import load_config
+    from swingdrive.config import errors_from_table, load_config
     from swingdrive.kinematics import design_summary
-    from swingdrive.te import errors_from_table
 
     counts, findings = Counter(), []
     for i in range(n):

@@ -51,7 +51,8 @@ def main(argv=None):
     t = best_of(lambda: datasheet(d, LoadSpec(), None, "exact", wg_angle=phi), repeat)
     print(f"datasheet error-free, rated = capacity: {t:.3f} s, {t / t_mm:.0f} matmul-times")
     from swingdrive.analysis.load_tolerance import LoadedEvaluator, load_monte_carlo
-    from swingdrive.analysis.tolerance import draw_assemblies, tolerances_from_table
+    from swingdrive.analysis.tolerance import draw_assemblies
+    from swingdrive.config import tolerances_from_table
 
     spec = tolerances_from_table(None, d)  # the paper's tolerances: 0.006 mm on every error
     n_asm = 256 if args.quick else 2048

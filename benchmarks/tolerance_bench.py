@@ -33,7 +33,8 @@ import tracemalloc
 
 import numpy as np
 
-from swingdrive.analysis.tolerance import fast_evaluator, linear_te, monte_carlo, tolerances_from_table
+from swingdrive.analysis.tolerance import fast_evaluator, linear_te, monte_carlo
+from swingdrive.config import tolerances_from_table
 from swingdrive.design import Design
 
 

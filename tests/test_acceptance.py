@@ -14,13 +14,11 @@ import sys
 
 import pytest
 
-from swingdrive.analysis.tolerance import tolerances_from_table
 from swingdrive.cli.main import main
-from swingdrive.config import load_config
+from swingdrive.config import errors_from_table, load_config, tolerances_from_table
 from swingdrive.design import PAPER_DESIGN
 from swingdrive.exceptions import ConfigError
 from swingdrive.rig.synth import VirtualRig
-from swingdrive.te import errors_from_table
 
 
 def sha(path):

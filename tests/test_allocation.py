@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 
 from swingdrive.analysis.allocation import VERIFY_CONFIDENCE, allocate, calibration_margin
-from swingdrive.analysis.tolerance import monte_carlo, tolerances_from_table
+from swingdrive.analysis.tolerance import monte_carlo
 from swingdrive.cli.main import main
+from swingdrive.config import tolerances_from_table
 from swingdrive.design import Design
 from swingdrive.exceptions import ConfigError
 
@@ -34,7 +35,7 @@ def test_one_group_has_the_homogeneous_closed_form():
 def test_allocation_meets_yield_and_responds_to_costs():
     tab = {"rod_length": {"tolerance": 0.006}, "ring_profile": {"tolerance": 0.006},
            "rod_eccentricity": {"tolerance": 0.006}}
-    base = allocate(D, tab, spec_rad=40 * ARCSEC, yield_target=0.9, **FAST)
+    base = allocate(D, tolerances_from_table(tab, D), spec_rad=40 * ARCSEC, yield_target=0.9, **FAST)
     assert base.success and base.cost < base.initial_cost * 10
     # yield on the optimisation sample (1000 assemblies, binomial SD 0.0095) is the design yield within 3 SD
     assert base.predicted_yield == pytest.approx(base.design_yield, abs=0.03)
@@ -42,7 +43,7 @@ def test_allocation_meets_yield_and_responds_to_costs():
     # an independent check of the tolerances found: the design yield (0.913) within 3 binomial SDs (0.014)
     assert np.mean(again.peak_to_peak <= 40 * ARCSEC) == pytest.approx(base.design_yield, abs=0.014)
     assert base.converged and "SLSQP converged" in base.message
-    dear = allocate(D, tab, spec_rad=40 * ARCSEC, yield_target=0.9, costs={"ring_profile": 10.0}, **FAST)
+    dear = allocate(D, tolerances_from_table(tab, D), spec_rad=40 * ARCSEC, yield_target=0.9, costs={"ring_profile": 10.0}, **FAST)
     # a dearer ring profile gets a looser tolerance and the others tighten to pay for it
     assert dear.tolerances["ring_profile"] > 1.2 * base.tolerances["ring_profile"]
     assert dear.tolerances["rod_length"] < base.tolerances["rod_length"]
@@ -83,7 +84,7 @@ def test_verified_yield_meets_the_target_across_seeds(seed):
     meeting it: 0.975^6 = 86 % with the margin, 0.5^6 = 1.6 % without (what this test detects)."""
     tab = {"rod_length": {"tolerance": 0.006}, "ring_profile": {"tolerance": 0.006},
            "rod_eccentricity": {"tolerance": 0.006}}
-    res = allocate(D, tab, spec_rad=40 * ARCSEC, yield_target=0.9, seed=seed, **FAST)
+    res = allocate(D, tolerances_from_table(tab, D), spec_rad=40 * ARCSEC, yield_target=0.9, seed=seed, **FAST)
     assert VERIFY_CONFIDENCE == 0.975
     assert res.success and res.verified_yield >= 0.9
     assert res.converged, res.message  # the noise-matched ftol lets SLSQP converge
@@ -134,7 +135,7 @@ def test_groups_without_influence_are_released_to_their_bound_and_named():
     """In the loaded paper drive the eccentricities cancel to first order (docs/model.md): the
     optimiser lets them go to the loosest allowed tolerance and the result names them."""
     tab = {"ring_profile": {"tolerance": 0.006}, "wg_eccentricity": {"tolerance": 0.006}}
-    res = allocate(D, tab, spec_rad=40 * ARCSEC, yield_target=0.9, **FAST)
+    res = allocate(D, tolerances_from_table(tab, D), spec_rad=40 * ARCSEC, yield_target=0.9, **FAST)
     assert res.at_upper_bound == ["wg_eccentricity"]
     assert res.to_dict()["at_upper_bound"] == ["wg_eccentricity"]
 
@@ -153,7 +154,7 @@ def test_lost_motion_allocation_meets_its_yield_and_a_tighter_budget_costs_more(
     load = LoadSpec(rated_torque=100.0)
     res = {}
     for budget in (0.35, 0.28):  # arcmin; the 90 % quantile at the drawing's 4 um is ~0.54 (measured, module docstring)
-        r = allocate(D, LM_TAB, metric="lost_motion", spec_lost_motion_arcmin=budget, yield_target=0.9, load=load,
+        r = allocate(D, tolerances_from_table(LM_TAB, D), metric="lost_motion", spec_lost_motion_arcmin=budget, yield_target=0.9, load=load,
                      seed=0, **LM_FAST)
         assert r.success and r.metric == "lost_motion"
         lo, hi = r.verified_ci
@@ -178,7 +179,7 @@ def test_lost_motion_allocation_meets_its_yield_and_a_tighter_budget_costs_more(
 ])
 def test_bad_lost_motion_allocation_arguments(kw, match):
     with pytest.raises(ConfigError, match=match):
-        allocate(D, LM_TAB, yield_target=0.9, **LM_FAST, **kw)
+        allocate(D, tolerances_from_table(LM_TAB, D), yield_target=0.9, **LM_FAST, **kw)
 
 
 def test_cli_allocate_lost_motion(capsys, tmp_path):

@@ -342,7 +342,8 @@ def test_a_requirement_the_paper_drive_cannot_meet(capsys, tmp_path):
 def test_sweep_uses_the_config_load_table(tmp_path, capsys):
     """A sweep of a config with [load] face_width = 14 mm reports the library's torque capacity of that
     loaded drive at each grid point (same model, same positions: equal to round-off)."""
-    from swingdrive.load import load_spec_from_table, torque_capacity
+    from swingdrive.config import load_spec_from_table
+    from swingdrive.load import torque_capacity
 
     cfg = tmp_path / "c.toml"
     cfg.write_text("[design]\nswing_coefficient = 0.15\n[load]\nface_width = 14.0\nallowable_pressure = 1400.0\n")
@@ -376,7 +377,7 @@ def test_lost_motion_sample_equals_the_loaded_tolerance_monte_carlo():
     from dataclasses import replace
 
     from swingdrive.analysis import load_tolerance as la
-    from swingdrive.analysis.tolerance import tolerances_from_table
+    from swingdrive.config import tolerances_from_table
     from swingdrive.explore import loaded
 
     req = replace(paper_requirement(), lost_motion_samples=16)

@@ -5,7 +5,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from swingdrive.config import loads_config
+from swingdrive.config import load_spec_from_table, loads_config
 from swingdrive.design import Design
 from swingdrive.exceptions import ConfigError
 from swingdrive.geometry import actual_profile
@@ -16,7 +16,6 @@ from swingdrive.load import (
     datasheet_positions,
     hertz_line_contact,
     linear_gap,
-    load_spec_from_table,
     palmgren_approach,
     relative_radius,
     solve_load,

@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 
 from swingdrive.analysis.load_tolerance import load_monte_carlo
-from swingdrive.analysis.tolerance import draw_assemblies, tolerances_from_table
+from swingdrive.analysis.tolerance import draw_assemblies
 from swingdrive.cli.main import main
+from swingdrive.config import tolerances_from_table
 from swingdrive.design import Design
 from swingdrive.load import LoadSpec, datasheet, datasheet_positions, solve_load
 from swingdrive.load.solver import RAD_PER_ARCSEC

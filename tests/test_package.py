@@ -80,7 +80,8 @@ def test_the_papers_error_table_parses_to_the_papers_error_set():
     import numpy as np
 
     from swingdrive import Design
-    from swingdrive.te import errors_from_table, paper_error_table, paper_errors
+    from swingdrive.config import errors_from_table, paper_error_table
+    from swingdrive.te import paper_errors
 
     d = Design()
     e = paper_errors(d)

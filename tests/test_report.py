@@ -122,8 +122,9 @@ def test_values_below_the_resolution_show_as_zero(tmp_path):
     about 22 arcsec per 0.006 mm), far below the 1e-6 arcsec resolution: the library returns that number,
     the report prints 0 and states the resolution once. (Round-off of cancelling terms, 1e-13 arcsec,
     is treated the same way.)"""
+    from swingdrive.config import errors_from_table
     from swingdrive.resolution import TE_RESOLUTION_ARCSEC
-    from swingdrive.te import errors_from_table, transmission_error
+    from swingdrive.te import transmission_error
 
     cfg = loads_config("[errors]\nrod_length = 1e-12\n")
     # rigid: the kinematic TE alone (a loaded drive adds its elastic wind-up, which is not small)
@@ -236,8 +237,9 @@ def test_pdf_title_block_header_and_page_numbers(tol_report, tmp_path):
 
 
 def test_requirements_limits_and_yield(tol_report):
-    from swingdrive.analysis.tolerance import monte_carlo, tolerances_from_table
-    from swingdrive.te import errors_from_table, transmission_error
+    from swingdrive.analysis.tolerance import monte_carlo
+    from swingdrive.config import errors_from_table, tolerances_from_table
+    from swingdrive.te import transmission_error
 
     result, _ = tol_report
     cfg = loads_config(TOL_CONFIG)
@@ -281,7 +283,7 @@ def test_tolerance_and_sensitivity_sections(tol_report):
     assert "tolerance" in result["sections"] and "sensitivity" in result["sections"]
     sec = _section(html, "sensitivity")
     assert sec.count("<figure>") == 1
-    res = sobol_indices(cfg.design, cfg.tolerances, samples=1024, seed=0)  # the report's settings
+    res = sobol_indices(cfg.design, cfg.tolerance_spec(), samples=1024, seed=0)  # the report's settings
     for _g, s1 in zip(res.groups, res.S1):
         shown = "0" if abs(s1) < 1e-6 else num(s1, 3)
         assert f"<td class=\"num\">{shown} ±" in sec

@@ -13,14 +13,15 @@ import numpy as np
 import pyarrow as pa
 import pytest
 
+from swingdrive.config import errors_from_table, rig_from_options
 from swingdrive.design import PAPER_DESIGN
 from swingdrive.exceptions import ConfigError
 from swingdrive.rig.analysis import analyze_arrays
 from swingdrive.rig.compare import compare_with_model
 from swingdrive.rig.identify import identify_errors
 from swingdrive.rig.synth import EncoderModel, VirtualRig
-from swingdrive.rig.virtual import model_curve, rig_from_options, simulate_config
-from swingdrive.te import errors_from_table, influence_matrix, parameter_names, transmission_error
+from swingdrive.rig.virtual import model_curve, simulate_config
+from swingdrive.te import influence_matrix, parameter_names, transmission_error
 
 D = PAPER_DESIGN
 RNG = np.random.default_rng(11)  # fixed draw of the injected per-rod and per-space errors

@@ -8,7 +8,7 @@ or from ``dtheta(phi, +-T)`` over a ring revolution (bidirectional test); the an
 import numpy as np
 import pytest
 
-from swingdrive.config import load_config
+from swingdrive.config import errors_from_table, load_config
 from swingdrive.rig.bidirectional import analyze_bidirectional
 from swingdrive.rig.hysteresis import analyze_hysteresis
 from swingdrive.rig.loops import BidirectionalTest, LoopTest
@@ -16,7 +16,6 @@ from swingdrive.rig.virtual_tests import (
     simulate_bidirectional_model,
     simulate_hysteresis_model,
 )
-from swingdrive.te import errors_from_table
 
 CFG = load_config(None)
 T_R = 150.0  # [N m], below the paper's drive's torque capacity (~200 N m at 1500 MPa)

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from swingdrive.analysis.sensitivity import one_at_a_time, sobol_indices
-from swingdrive.analysis.tolerance import tolerances_from_table
 from swingdrive.cli.main import main
+from swingdrive.config import tolerances_from_table
 from swingdrive.design import Design
 from swingdrive.exceptions import ConfigError
 from swingdrive.te import influence_matrix, paper_errors, transmission_error
@@ -81,7 +81,8 @@ def test_sobol_on_peak_to_peak_finds_interactions_and_is_reproducible():
     ({"samples": 500}, r"samples=500: must be a power of 2"),
     ({"metric": "p2p"}, r"metric='p2p': choose one of peak_to_peak, max_abs, rms, mean"),
     ({"confidence": 1.0}, r"confidence=1.0: must lie strictly between 0 and 1"),
-    ({"tolerances": {"rod_length": {"tolerance": 0.01}}}, r"need at least two toleranced error groups"),
+    ({"tolerances": tolerances_from_table({"rod_length": {"tolerance": 0.01}}, D)}, r"need at least two toleranced error groups"),
+    ({"tolerances": {"rod_length": {"tolerance": 0.01}}}, r"tolerances=dict: give a ToleranceSpec"),
 ])
 def test_bad_sobol_arguments(kw, match):
     with pytest.raises(ConfigError, match=match):

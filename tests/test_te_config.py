@@ -5,9 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from swingdrive import PAPER_DESIGN
+from swingdrive import PAPER_DESIGN, Design
+from swingdrive.config import errors_from_table
 from swingdrive.exceptions import ConfigError
-from swingdrive.te import errors_from_table
 
 D = PAPER_DESIGN
 
@@ -54,3 +54,20 @@ def test_measured_wg_profile_table(tmp_path):
     f.write_text("angle_deg,deviation_mm\n0,1\n10,nan\n20,1\n30,1\n")
     with pytest.raises(ConfigError, match="contains NaN"):
         errors_from_table({"wg_profile": {"table": str(f)}}, D)
+
+
+def test_the_paper_defaults_are_one_definition_whichever_way_they_are_reached():
+    """The paper's error set and tolerances (Wei 2020, sect. 5) built in the library equal the tables
+    the config layer and the web form use, parsed: exactly, since both are the same 0.006 mm and 60 deg."""
+    from swingdrive.analysis.tolerance import default_tolerance_spec
+    from swingdrive.config import default_tolerance_table, paper_error_table, tolerances_from_table
+    from swingdrive.te.errors import paper_errors
+
+    for d in (Design(), Design(ring_teeth=16, waves=2)):
+        assert np.array_equal(paper_errors(d).to_vector(), errors_from_table(paper_error_table(), d).to_vector())
+        built, parsed = default_tolerance_spec(d), tolerances_from_table(default_tolerance_table(), d)
+        assert built.to_dict() == parsed.to_dict() and built.costs == parsed.costs and built.n_params == parsed.n_params
+        for a, b in zip(built.items, parsed.items, strict=True):
+            assert (a.group, a.name, a.law, a.polar, a.tolerance) == (b.group, b.name, b.law, b.polar, b.tolerance)
+            assert np.array_equal(a.columns, b.columns)
+        assert tolerances_from_table(None, d).to_dict() == built.to_dict()

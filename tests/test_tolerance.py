@@ -17,10 +17,10 @@ from swingdrive.analysis.tolerance import (
     draw_assemblies,
     monte_carlo,
     quantile_ci,
-    tolerances_from_table,
     yield_estimate,
 )
 from swingdrive.cli.main import main
+from swingdrive.config import tolerances_from_table
 from swingdrive.design import Design
 from swingdrive.exceptions import ConfigError
 from swingdrive.te import influence_matrix, parameter_names

@@ -54,7 +54,8 @@ def test_design_summary_is_the_library_s(client, defaults):
 
 
 def test_te_curves_are_the_library_s(client, defaults):
-    from swingdrive.te import errors_from_table, transmission_error
+    from swingdrive.config import errors_from_table
+    from swingdrive.te import transmission_error
 
     body = form_body(defaults)
     r = client.post("/api/te", json=body).json()
@@ -199,13 +200,15 @@ def _wait(client, job_id, timeout=20.0):
 
 def test_study_equals_the_library_monte_carlo(client, defaults):
     from swingdrive.analysis.tolerance import monte_carlo
+    from swingdrive.config import tolerances_from_table
 
     tol = {"rod_length": {"tolerance": "0.006"}, "ring_eccentricity": {"tolerance": "0.01"}}
     r = client.post("/api/study", json={**form_body(defaults), "tolerances": tol, "options": {"samples": "3000", "seed": "7"}})
     assert r.status_code == 200
     s = _wait(client, r.json()["id"])
     assert s["state"] == "done" and s["done"] == s["total"] == 3000
-    ref = monte_carlo(Design(), {"rod_length": {"tolerance": 0.006}, "ring_eccentricity": {"tolerance": 0.01}}, samples=3000, seed=7)
+    ref = monte_carlo(Design(), tolerances_from_table({"rod_length": {"tolerance": 0.006}, "ring_eccentricity": {"tolerance": 0.01}}, Design()),
+                      samples=3000, seed=7)
     summ = ref.summary()["peak_to_peak_deg"]
     # chunked evaluation draws the same assemblies as the library's single call (per-block random streams)
     assert s["result"]["p95_arcsec"] == pytest.approx(summ["p95"] * 3600, rel=1e-12)
@@ -268,8 +271,8 @@ def test_rig_upload_and_report(client, defaults, recording):
     assert j["summary"]["source"] == "run1.csv"
     assert j["summary"]["te_peak_to_peak_arcsec"] == pytest.approx(ref.te_peak_to_peak_deg * 3600, rel=1e-12)
     assert [c["name"] for c in j["curves"]] == ["rig", "model"]
+    from swingdrive.config import errors_from_table
     from swingdrive.rig.compare import compare_with_model
-    from swingdrive.te import errors_from_table
 
     cmp = compare_with_model(ref, Design(), errors_from_table(defaults["errors"], Design()), model="linear", combine="loaded")
     assert j["comparison"]["max_diff_arcsec"] == pytest.approx(cmp.max_diff_deg * 3600, rel=1e-9)

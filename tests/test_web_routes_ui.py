@@ -35,7 +35,8 @@ def test_plotly_js_is_the_wheel_s_file(client):
 
 
 def test_view_table_is_the_library_s(client, defaults):
-    from swingdrive.te import errors_from_table, transmission_error
+    from swingdrive.config import errors_from_table
+    from swingdrive.te import transmission_error
 
     v = client.post("/api/view", json=body(defaults)).json()
     d = Design()
@@ -69,7 +70,8 @@ def test_spectrum_obeys_parseval(client, defaults):
 
 
 def test_below_resolution_is_zero_and_the_true_value_is_that_small(client, defaults):
-    from swingdrive.te import errors_from_table, transmission_error
+    from swingdrive.config import errors_from_table
+    from swingdrive.te import transmission_error
     from swingdrive.web.routes_ui import RESOLUTION_ARCSEC
 
     err = {"rod_length": 1e-12}  # a femtometre: ~4e-9 arcsec of TE, far below what the model resolves
@@ -139,7 +141,8 @@ def _run(client, b):
 
 
 def test_full_study_yield_is_the_library_s(client, defaults):
-    from swingdrive.analysis.tolerance import monte_carlo, tolerances_from_table
+    from swingdrive.analysis.tolerance import monte_carlo
+    from swingdrive.config import tolerances_from_table
 
     b = body(defaults, samples="800", seed="3", spec="40", confidence="90", study_combine="loaded")
     s = _run(client, b)

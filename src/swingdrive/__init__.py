@@ -10,7 +10,7 @@ The main entry points are importable from here (README, "Python")::
     cfg = sd.load_config("my.toml")                      # or sd.Design(...) and sd.errors_from_table(...)
     res = sd.transmission_error(cfg.design, sd.paper_errors(cfg.design), model="exact")
     res.plot(); res.to_dict()
-    mc = sd.monte_carlo(cfg.design, cfg.tolerances, samples=20_000, seed=1)
+    mc = sd.monte_carlo(cfg.design, cfg.tolerance_spec(), samples=20_000, seed=1)
 
 Everything but :class:`Design` and the exceptions is imported on first use, so that
 ``import swingdrive`` (and the CLI's start-up) stays light.
@@ -26,13 +26,13 @@ __version__ = "0.1.0"
 _LAZY = {  # public name -> the module that defines it
     "Config": "swingdrive.config", "load_config": "swingdrive.config", "loads_config": "swingdrive.config",
     "design_summary": "swingdrive.kinematics", "mesh_state": "swingdrive.kinematics",
-    "ErrorSet": "swingdrive.te.errors", "errors_from_table": "swingdrive.te.errors",
-    "paper_errors": "swingdrive.te.errors", "paper_error_table": "swingdrive.te.errors",
+    "ErrorSet": "swingdrive.te.errors", "errors_from_table": "swingdrive.config",
+    "paper_errors": "swingdrive.te.errors", "paper_error_table": "swingdrive.config",
     "TEResult": "swingdrive.te.api", "transmission_error": "swingdrive.te.api", "influence_matrix": "swingdrive.te.api",
     "paper_study": "swingdrive.te.study", "verify": "swingdrive.te.study",
     "ToleranceResult": "swingdrive.analysis.tolerance", "monte_carlo": "swingdrive.analysis.tolerance",
-    "tolerances_from_table": "swingdrive.analysis.tolerance",
-    "default_tolerance_table": "swingdrive.analysis.tolerance",
+    "tolerances_from_table": "swingdrive.config", "ToleranceSpec": "swingdrive.analysis.tolerance",
+    "default_tolerance_table": "swingdrive.config", "load_spec_from_table": "swingdrive.config",
     "one_at_a_time": "swingdrive.analysis.sensitivity", "sobol_indices": "swingdrive.analysis.sensitivity",
     "allocate": "swingdrive.analysis.allocation",
     "analyze_file": "swingdrive.rig.analysis", "analyze_arrays": "swingdrive.rig.analysis",

@@ -9,7 +9,10 @@ act on").
 
 from __future__ import annotations
 
+import difflib
+import math
 import numbers
+from typing import Any
 
 from swingdrive.exceptions import ConfigError
 
@@ -29,3 +32,47 @@ def check_choice(name: str, value, choices):
     if value not in choices:
         raise ConfigError(f"{name}={value!r}: choose one of {', '.join(map(str, choices))}")
     return value
+
+
+def check_keys(table: dict, allowed, where: str) -> None:
+    """Raise :class:`ConfigError` for any key of ``table`` not in ``allowed``."""
+    for key in table:
+        if key not in allowed:
+            hint = difflib.get_close_matches(key, list(allowed), n=1)
+            did = f" (did you mean {hint[0]!r}?)" if hint else ""
+            raise ConfigError(f"{where}: unknown key {key!r}{did}; valid keys: {', '.join(allowed)}")
+
+
+def require_number(value, where: str, *, unit: str = "", allow_negative: bool = True) -> float:
+    """A finite real number, or :class:`ConfigError` naming ``where``."""
+    if not is_real(value):
+        raise ConfigError(f"{where}={value!r}: must be a number{f' [{unit}]' if unit else ''}")
+    value = float(value)
+    if not math.isfinite(value):
+        raise ConfigError(f"{where}={value}: must be finite")
+    if not allow_negative and value < 0:
+        raise ConfigError(f"{where}={value:g}{f' {unit}' if unit else ''}: must not be negative")
+    return value
+
+
+def as_table(value: Any, where: str) -> dict:
+    if not isinstance(value, dict):
+        raise ConfigError(f"{where}={value!r}: must be a table {{...}}")
+    return value
+
+
+def harmonic_entries(harmonics, where: str) -> list:
+    """Check a list of ``{order, ...}`` tables (WG profile harmonics) and return ``(where_k, table, order)``
+    for each: the list must be a list, each entry a table with a positive integer ``order``."""
+    if not isinstance(harmonics, list):
+        raise ConfigError(f"{where}={harmonics!r}: must be a list of tables")
+    out = []
+    for k, h in enumerate(harmonics):
+        hw = f"{where}[{k}]"
+        h = as_table(h, hw)
+        order = h.get("order")
+        if not is_integer(order) or order < 1:
+            raise ConfigError(f"{hw}.order={order!r}: must be a positive integer")
+        out.append((hw, h, order))
+    return out
+

@@ -1,6 +1,6 @@
 """Analyses built on the TE models: tolerance Monte Carlo, sensitivity, tolerance allocation.
 
-- :mod:`~swingdrive.analysis.tolerance`: from a ``[tolerances]`` table to the distribution of TE
+- :mod:`~swingdrive.analysis.tolerance`: from tolerances (a :class:`ToleranceSpec`) to the distribution of TE
   over many built drives (fast matrix-product Monte Carlo, statistics, yield).
 - :mod:`~swingdrive.analysis.sensitivity`: which error matters (the paper's one-at-a-time ranking,
   Sobol indices over the six error groups).
@@ -13,8 +13,8 @@ import importlib
 _LAZY = {  # public name -> submodule; loaded on first use so that importing a light submodule
     # (swingdrive.analysis.defaults, for the CLI) does not pull in SciPy
     name: "swingdrive.analysis.tolerance"
-    for name in ("ToleranceResult", "ToleranceSpec", "default_tolerance_table", "distribution_summary", "linear_te",
-                 "monte_carlo", "quantile_ci", "tolerances_from_table", "yield_estimate")
+    for name in ("ToleranceResult", "ToleranceSpec", "default_tolerance_spec", "distribution_summary", "linear_te",
+                 "monte_carlo", "quantile_ci", "yield_estimate")
 }
 
 
@@ -25,6 +25,6 @@ def __getattr__(name):
 
 
 __all__ = [
-    "ToleranceResult", "ToleranceSpec", "default_tolerance_table", "distribution_summary", "linear_te",
-    "monte_carlo", "quantile_ci", "tolerances_from_table", "yield_estimate",
+    "ToleranceResult", "ToleranceSpec", "default_tolerance_spec", "distribution_summary", "linear_te",
+    "monte_carlo", "quantile_ci", "yield_estimate",
 ]

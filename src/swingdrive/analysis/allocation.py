@@ -75,12 +75,11 @@ from swingdrive.analysis.tolerance import (
     draw_assemblies,
     linear_te,
     monte_carlo,
-    tolerances_from_table,
+    tolerance_spec_of,
 )
-from swingdrive.config import require_number
 from swingdrive.constants import FIRST_ORDER_MODELS
 from swingdrive.exceptions import ConfigError
-from swingdrive.validation import is_real
+from swingdrive.validation import is_real, require_number
 
 DEFAULT_BOUNDS_FACTOR = 10.0  # a tolerance may move a decade either way from the drawing's value
 AT_BOUND_RTOL = 0.05  # a group within 5 % of its loosest bound counts as released by the optimiser
@@ -242,7 +241,7 @@ def allocate(design, tolerances: ToleranceSpec | dict | None = None, *, spec_rad
     bounds_factor = require_number(bounds_factor, "bounds_factor")
     if bounds_factor <= 1.0:
         raise ConfigError(f"bounds_factor={bounds_factor:g}: must be greater than 1")
-    spec = tolerances if isinstance(tolerances, ToleranceSpec) else tolerances_from_table(tolerances, design)
+    spec = tolerance_spec_of(tolerances, design)
     groups = list(spec.groups)
     if not groups:
         raise ConfigError("tolerances: every tolerance is 0, there is nothing to allocate")

@@ -259,8 +259,10 @@ def monte_carlo_sweep(designs, tolerances=None, *, scheduler=None, **kwargs) -> 
     """:func:`~swingdrive.analysis.tolerance.monte_carlo` for each design of a sweep.
 
     Each design gets the same seed, hence the same standardised assemblies (common random numbers:
-    differences between designs are not sampling noise). ``kwargs`` go to ``monte_carlo``.
+    differences between designs are not sampling noise). ``tolerances`` is a function
+    ``design -> ToleranceSpec`` (e.g. ``lambda d: tolerances_from_table(table, d)``: a spec is laid out
+    for one design's teeth) or ``None`` for the paper's tolerances; ``kwargs`` go to ``monte_carlo``.
     """
     from swingdrive.analysis.tolerance import monte_carlo
 
-    return [monte_carlo(d, tolerances, scheduler=scheduler, **kwargs) for d in designs]
+    return [monte_carlo(d, tolerances(d) if tolerances else None, scheduler=scheduler, **kwargs) for d in designs]

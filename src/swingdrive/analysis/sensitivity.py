@@ -38,7 +38,7 @@ from swingdrive.analysis.tolerance import (
     _check_seed,
     _choice,
     linear_te,
-    tolerances_from_table,
+    tolerance_spec_of,
 )
 from swingdrive.exceptions import ConfigError
 from swingdrive.te.api import transmission_error
@@ -206,7 +206,7 @@ def sobol_indices(design, tolerances: ToleranceSpec | dict | None = None, *, sam
     _choice("metric", metric, METRICS + ("lost_motion",))
     if not is_integer(resamples) or resamples < 10:
         raise ConfigError(f"resamples={resamples!r}: must be an integer >= 10")
-    spec = tolerances if isinstance(tolerances, ToleranceSpec) else tolerances_from_table(tolerances, design)
+    spec = tolerance_spec_of(tolerances, design)
     names, groups = spec.uniform_layout()
     if len(set(groups)) < 2:
         raise ConfigError(f"tolerances: Sobol indices need at least two toleranced error groups, got {sorted(set(groups))}")

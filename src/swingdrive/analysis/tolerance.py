@@ -68,7 +68,6 @@ import numpy as np
 from scipy import stats
 
 from swingdrive.analysis.defaults import DEFAULT_SAMPLES
-from swingdrive.config import as_table, check_keys, harmonic_entries, require_number
 from swingdrive.constants import DRIVE_COMBINES, FIRST_ORDER_MODELS, MC_STEP_DEG, MODELS
 from swingdrive.exceptions import ConfigError
 from swingdrive.te.api import influence_matrix, ring_revolution, transmission_error
@@ -76,13 +75,10 @@ from swingdrive.te.combine import JAM_TOL_RAD
 from swingdrive.te.errors import ERROR_KEYS, PAPER_ERROR_MM, ErrorSet, parameter_names
 from swingdrive.te.first_order import first_order_coefficients
 from swingdrive.validation import check_choice as _choice
-from swingdrive.validation import is_integer, is_real
+from swingdrive.validation import is_integer, is_real, require_number
 
 DISTRIBUTIONS = ("normal", "uniform")
 NORMAL_SIGMAS = 3.0  # a tolerance is +-3 sigma of a normal process: Cp = 1, 99.73 % of parts inside
-DEFAULT_TOLERANCE_MM = PAPER_ERROR_MM  # the paper's study condition (Wei 2020, sect. 5): 0.006 mm each
-DEFAULT_DISTRIBUTION = "normal"
-DEFAULT_COST = 1.0  # cost factor c_k [cost unit x mm]: all errors equally expensive unless told
 DEFAULT_STEP_DEG = MC_STEP_DEG  # [deg] WG step: 2160 points per ring revolution of the paper drive, ~180 per
 # ring tooth space, enough for peak-to-peak within 0.1 % of the 0.5 deg grid (the ~1/n^2 sampling loss)
 BLOCK = 256  # assemblies per random stream: the unit of reproducibility (chunks are whole blocks)
@@ -95,11 +91,6 @@ PRODUCT_BLOCK_MIB = 1.5  # [MiB] buffer of one block of the big product: it stay
 # ~90 rows take the reductions from 5.8 to 3.6 ms per 4096 assemblies, the product within 2 % of its peak)
 MODES = MODELS
 MC_COMBINES = DRIVE_COMBINES
-
-_SCALAR_PARTS = {"wg_profile": ("constant", "harmonics"), "ring_profile": ("form", "radial", "pitch")}
-_ENTRY_KEYS_SCALAR = ("tolerance", "distribution", "cost")
-_ENTRY_KEYS_ECC = ("tolerance", "cost")
-_ECCENTRICITIES = ("wg_eccentricity", "rod_eccentricity", "ring_eccentricity")
 
 
 # --- tolerance specification -----------------------------------------------------------------
@@ -265,6 +256,52 @@ class ToleranceSpec:
         return {"entries": out, "costs": dict(self.costs)}
 
 
+def default_tolerance_spec(design) -> ToleranceSpec:
+    """The paper's study condition (Wei 2020, sect. 5) as a :class:`ToleranceSpec` of ``design``.
+
+    0.006 mm (:data:`~swingdrive.te.errors.PAPER_ERROR_MM`) on each of the six errors: the
+    eccentricities as position tolerances (disc), the WG profile constant, rod lengths and the
+    ring's form, radial and pitch errors normal (three-sigma band), every cost factor 1. It is what
+    an empty ``[tolerances]`` table means (:func:`swingdrive.config.tolerances_from_table`).
+    """
+    col = {n: i for i, n in enumerate(parameter_names(design))}
+    zb, zk = design.movable_teeth, design.ring_teeth
+    t, law = PAPER_ERROR_MM, "normal"
+
+    def item(group, name, law_, polar, cols):
+        return ToleranceItem(group, name, law_, polar, t, np.asarray(cols))
+
+    items = (
+        item("wg_eccentricity", "wg_eccentricity", "disc", True, [[col["wg_ecc_x"], col["wg_ecc_y"]]]),
+        item("wg_profile", "wg_profile.constant", law, False, [col["wg_profile_const"]]),
+        item("rod_eccentricity", "rod_eccentricity", "disc", True,
+             [[col[f"rod_ecc_x[{j}]"], col[f"rod_ecc_y[{j}]"]] for j in range(zb)]),
+        item("rod_length", "rod_length", law, False, [col[f"rod_length[{j}]"] for j in range(zb)]),
+        item("ring_eccentricity", "ring_eccentricity", "disc", True, [[col["ring_ecc_x"], col["ring_ecc_y"]]]),
+        item("ring_profile", "ring_profile.form", law, False, [col["ring_form"]]),
+        item("ring_profile", "ring_profile.radial", law, False, [col[f"ring_radial[{k}]"] for k in range(zk)]),
+        item("ring_profile", "ring_profile.pitch", law, False, [col[f"ring_pitch[{k}]"] for k in range(zk)]),
+    )
+    return ToleranceSpec(items, len(col), (), {key: 1.0 for key in ERROR_KEYS})
+
+
+def tolerance_spec_of(tolerances, design) -> ToleranceSpec:
+    """``tolerances`` itself, or the paper's default (:func:`default_tolerance_spec`) for ``None``.
+
+    The analyses take parsed tolerances only: a ``[tolerances]`` table is parsed by
+    :func:`swingdrive.config.tolerances_from_table` (or ``Config.tolerance_spec()``).
+    """
+    if tolerances is None:
+        return default_tolerance_spec(design)
+    if not isinstance(tolerances, ToleranceSpec):
+        raise ConfigError(f"tolerances={type(tolerances).__name__}: give a ToleranceSpec (parse a [tolerances] "
+                          "table with swingdrive.config.tolerances_from_table) or None for the paper's tolerances")
+    if tolerances.n_params != len(parameter_names(design, tolerances.wg_orders)):
+        raise ConfigError(f"tolerances: made for a parameter vector of {tolerances.n_params}, this design has "
+                          f"{len(parameter_names(design, tolerances.wg_orders))}: parse them for this design")
+    return tolerances
+
+
 def _scalar_draw(rng, law, shape, out=None):
     x = rng.standard_normal(shape) if law == "normal" else rng.random(shape)
     if out is None:
@@ -282,140 +319,6 @@ def _scalar_from_uniform(law, u):
 
         return ndtri(u) / NORMAL_SIGMAS
     return 2.0 * u - 1.0
-
-
-# --- parsing [tolerances] -----------------------------------------------------------------------
-def _tolerance_value(table, where):
-    if "tolerance" not in table:
-        raise ConfigError(f"{where}: missing 'tolerance' [mm]")
-    return require_number(table["tolerance"], f"{where}.tolerance", unit="mm", allow_negative=False)
-
-
-def _distribution(table, where):
-    law = table.get("distribution", DEFAULT_DISTRIBUTION)
-    if law not in DISTRIBUTIONS:
-        raise ConfigError(f"{where}.distribution={law!r}: choose one of {', '.join(DISTRIBUTIONS)}")
-    return law
-
-
-def _cost(table, where):
-    if "cost" not in table:
-        return DEFAULT_COST
-    c = require_number(table["cost"], f"{where}.cost", allow_negative=False)
-    if c <= 0:
-        raise ConfigError(f"{where}.cost={c:g}: must be positive (the cost model is c / t)")
-    return c
-
-
-def default_tolerance_table() -> dict:
-    """The paper's study condition (Wei 2020, sect. 5) as a ``[tolerances]`` table: 0.006 mm each."""
-    t = DEFAULT_TOLERANCE_MM
-    return {
-        "wg_eccentricity": {"tolerance": t},
-        "wg_profile": {"tolerance": t, "distribution": DEFAULT_DISTRIBUTION},
-        "rod_eccentricity": {"tolerance": t},
-        "rod_length": {"tolerance": t, "distribution": DEFAULT_DISTRIBUTION},
-        "ring_eccentricity": {"tolerance": t},
-        "ring_profile": {"tolerance": t, "distribution": DEFAULT_DISTRIBUTION},
-    }
-
-
-def tolerances_from_table(table: dict | None, design) -> ToleranceSpec:
-    """Parse a ``[tolerances]`` table (mm) into a :class:`ToleranceSpec` for ``design``.
-
-    Entries (one per error of ``[errors]``)::
-
-        wg_eccentricity   = {tolerance = 0.006, cost = 1.0}           # position tolerance (disc)
-        rod_eccentricity  = {tolerance = 0.006}                       # each pivot independently
-        ring_eccentricity = {tolerance = 0.006}
-        rod_length        = {tolerance = 0.006, distribution = "normal"}   # each rod independently
-        wg_profile        = {tolerance = 0.006}                       # the constant normal deviation
-        wg_profile        = {constant = {tolerance = 0.004}, harmonics = [{order = 2, tolerance = 0.003,
-                             distribution = "uniform"}], cost = 2.0}
-        ring_profile      = {tolerance = 0.006}                       # form, radial and pitch alike
-        ring_profile      = {form = {tolerance = 0.004}, radial = {tolerance = 0.006},
-                             pitch = {tolerance = 0.008, distribution = "uniform"}}
-
-    An empty or absent table gives :func:`default_tolerance_table`; an omitted entry of a
-    non-empty table is exact.
-    """
-    table = dict(table or {}) or default_tolerance_table()
-    check_keys(table, ERROR_KEYS, "[tolerances]")
-    # WG harmonic orders must be known to lay out the parameter vector
-    wg_orders: list[int] = []
-    wg = table.get("wg_profile")
-    if isinstance(wg, dict):
-        for hw, _, order in harmonic_entries(wg.get("harmonics", []), "[tolerances].wg_profile.harmonics"):
-            if order in wg_orders:
-                raise ConfigError(f"{hw}.order={order}: given twice; one entry per harmonic order")
-            wg_orders.append(order)
-    wg_orders = tuple(wg_orders)
-    names = parameter_names(design, wg_orders)
-    col = {n: i for i, n in enumerate(names)}
-    zb, zk = design.movable_teeth, design.ring_teeth
-    items, costs = [], {}
-
-    def scalar_item(group, name, entry, where, cols):
-        entry = as_table(entry, where)
-        check_keys(entry, ("tolerance", "distribution"), where)
-        return ToleranceItem(group, name, _distribution(entry, where), False, _tolerance_value(entry, where), np.asarray(cols))
-
-    for key in ERROR_KEYS:
-        if key not in table:
-            continue
-        where = f"[tolerances].{key}"
-        entry = as_table(table[key], where)
-        costs[key] = _cost(entry, where)
-        if key in _ECCENTRICITIES:
-            check_keys(entry, _ENTRY_KEYS_ECC, where)
-            t = _tolerance_value(entry, where)
-            if key == "wg_eccentricity":
-                cols = [[col["wg_ecc_x"], col["wg_ecc_y"]]]
-            elif key == "ring_eccentricity":
-                cols = [[col["ring_ecc_x"], col["ring_ecc_y"]]]
-            else:
-                cols = [[col[f"rod_ecc_x[{j}]"], col[f"rod_ecc_y[{j}]"]] for j in range(zb)]
-            items.append(ToleranceItem(key, key, "disc", True, t, np.asarray(cols)))
-        elif key == "rod_length":
-            check_keys(entry, _ENTRY_KEYS_SCALAR, where)
-            items.append(ToleranceItem(key, key, _distribution(entry, where), False, _tolerance_value(entry, where),
-                                       np.array([col[f"rod_length[{j}]"] for j in range(zb)])))
-        else:
-            parts = _SCALAR_PARTS[key]
-            if "tolerance" in entry:  # shorthand: one tolerance for every part
-                check_keys(entry, _ENTRY_KEYS_SCALAR, where)
-                if key == "wg_profile":
-                    entry = {"constant": {k: entry[k] for k in ("tolerance", "distribution") if k in entry}}
-                else:
-                    entry = {p: {k: entry[k] for k in ("tolerance", "distribution") if k in entry} for p in parts}
-            else:
-                check_keys(entry, parts + ("cost",), where)
-                if not any(p in entry for p in parts):
-                    raise ConfigError(f"{where}: give 'tolerance' or at least one of {', '.join(parts)}")
-            if key == "wg_profile":
-                if "constant" in entry:
-                    items.append(scalar_item(key, "wg_profile.constant", entry["constant"], f"{where}.constant",
-                                             [col["wg_profile_const"]]))
-                harmonics = entry.get("harmonics", []) or []
-                if not isinstance(harmonics, list):
-                    raise ConfigError(f"{where}.harmonics={harmonics!r}: must be a list of tables")
-                for k, h in enumerate(harmonics):
-                    hw = f"{where}.harmonics[{k}]"
-                    check_keys(h, ("order", "tolerance", "distribution"), hw)
-                    o = h["order"]
-                    items.append(ToleranceItem(key, f"wg_profile.harmonics[{k}]", _distribution(h, hw), True,
-                                               _tolerance_value(h, hw),
-                                               np.array([[col[f"wg_profile_cos[{o}]"], col[f"wg_profile_sin[{o}]"]]])))
-            else:
-                if "form" in entry:
-                    items.append(scalar_item(key, "ring_profile.form", entry["form"], f"{where}.form", [col["ring_form"]]))
-                if "radial" in entry:
-                    items.append(scalar_item(key, "ring_profile.radial", entry["radial"], f"{where}.radial",
-                                             [col[f"ring_radial[{k}]"] for k in range(zk)]))
-                if "pitch" in entry:
-                    items.append(scalar_item(key, "ring_profile.pitch", entry["pitch"], f"{where}.pitch",
-                                             [col[f"ring_pitch[{k}]"] for k in range(zk)]))
-    return ToleranceSpec(tuple(items), len(names), wg_orders, costs)
 
 
 # --- the fast linear evaluator -------------------------------------------------------------------
@@ -1226,7 +1129,7 @@ def monte_carlo(design, tolerances: ToleranceSpec | dict | None = None, *, sampl
     from swingdrive.analysis.distributed import check_scheduler
 
     scheduler = check_scheduler(scheduler)  # a malformed address fails now, not after the connection timeout
-    spec = tolerances if isinstance(tolerances, ToleranceSpec) else tolerances_from_table(tolerances, design)
+    spec = tolerance_spec_of(tolerances, design)
     phi, full_rev = _grid(design, wg_angle, step_deg)
     if model == "exact":
         res = _monte_carlo_direct(design, spec, samples, seed, model, combine, phi if not full_rev else None,

@@ -32,6 +32,7 @@ def _refuse_overwrite(outputs, inputs) -> None:
 def cmd_datasheet(args) -> int:
     from swingdrive.cli.common import load_config_warned
     from swingdrive.cli.rig_cmds import _read_options
+    from swingdrive.config import errors_from_table
     from swingdrive.rig.datasheet import (
         HEADERS,
         datasheet_table,
@@ -42,7 +43,6 @@ def cmd_datasheet(args) -> int:
     )
     from swingdrive.rig.hysteresis import parse_thresholds
     from swingdrive.rig.testio import as_test_error
-    from swingdrive.te import errors_from_table
 
     html_path = out_path(args.out, "--out", (".html", ".htm"))
     pdf_path = out_path(str(html_path.with_suffix(".pdf")), "--pdf") if args.pdf else None

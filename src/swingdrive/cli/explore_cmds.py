@@ -135,7 +135,7 @@ def _raw_load_table(cfg) -> dict:
     """The config file's ``[load]`` table as written (``{}`` without a file or a table)."""
     if cfg.path is None:
         return {}
-    from swingdrive.config import tomllib
+    from swingdrive.config.core import tomllib
 
     table = tomllib.loads(Path(cfg.path).read_text(encoding="utf-8")).get("load", {})
     return dict(table) if isinstance(table, dict) else {}

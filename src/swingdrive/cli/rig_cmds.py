@@ -178,8 +178,8 @@ def _add_sim_options(p):
 
 
 def cmd_simulate(args) -> int:
+    from swingdrive.config import rig_from_options
     from swingdrive.rig.synth import order_te, simulate, write_recording
-    from swingdrive.rig.virtual import rig_from_options
 
     cfg = _load(args)
     design = cfg.design
@@ -192,7 +192,7 @@ def cmd_simulate(args) -> int:
     else:
         from swingdrive.rig.virtual import model_te_function
 
-        te, curve = model_te_function(design, cfg.errors, model=args.model, combine=args.combine, base_dir=cfg.path.parent if cfg.path else None)
+        te, curve = model_te_function(design, cfg.error_set(), model=args.model, combine=args.combine)
         source = f"{args.model} model, {args.combine} teeth, errors of {cfg.path or 'no config (zero errors)'}"
     path = write_recording(args.out, simulate(te, design.signed_ratio, rig), args.out_format)
     if args.json:
@@ -218,8 +218,8 @@ def cmd_compare(args) -> int:
     cfg = _load(args)
     png = plot_path(args.plot)
     r = _analyze(args, cfg.design)
-    c = compare_with_model(r, cfg.design, cfg.errors, model=args.model, combine=args.combine,
-                           base_dir=cfg.path.parent if cfg.path else None, align=not args.no_align,
+    c = compare_with_model(r, cfg.design, cfg.error_set(), model=args.model, combine=args.combine,
+                           align=not args.no_align,
                            max_shift_deg=args.max_shift_deg)
     if png:
         from swingdrive.rig.plot import plot_comparison

@@ -102,9 +102,9 @@ def cmd_bidirectional(args) -> int:
 
 def cmd_simulate_test(args) -> int:
     from swingdrive.cli.common import load_config_warned, out_path
+    from swingdrive.config import errors_from_table
     from swingdrive.rig.loops import BidirectionalTest, LoopTest
     from swingdrive.rig.synth import write_recording
-    from swingdrive.te import errors_from_table
 
     path = out_path(args.out, "--out", (".csv", ".csv.gz", ".parquet", ".pq"))
     from swingdrive.cli.datasheet_cmds import _refuse_overwrite

@@ -25,7 +25,7 @@ from swingdrive.resolution import te_arcsec, te_note
 
 
 def _errors_of(cfg):
-    from swingdrive.te import errors_from_table
+    from swingdrive.config import errors_from_table
 
     base = cfg.path.parent if cfg.path else None
     return errors_from_table(cfg.errors, cfg.design, base_dir=base)

@@ -60,7 +60,7 @@ def _progress(args):
 
 
 def _tolerance_spec(cfg):
-    from swingdrive.analysis.tolerance import tolerances_from_table
+    from swingdrive.config import tolerances_from_table
 
     return tolerances_from_table(cfg.tolerances, cfg.design)
 
@@ -171,7 +171,7 @@ def cmd_sensitivity(args) -> int:
     png_path = plot_path(args.plot)
     if args.method == "oat":
         from swingdrive.analysis.sensitivity import one_at_a_time
-        from swingdrive.te import errors_from_table
+        from swingdrive.config import errors_from_table
 
         errors = None
         if cfg.errors:

@@ -29,7 +29,7 @@ N_TORQUE = 3  # torque levels of the datasheet curve: only the +-3 %, 50 % and 1
 def load_spec(requirement, face_width):
     """The loaded-drive spec of a candidate: the requirement's ``[load]`` plus its face width [mm],
     rated torque [N·m] and allowable pressure [MPa]."""
-    from swingdrive.load import load_spec_from_table
+    from swingdrive.config import load_spec_from_table
 
     table = dict(requirement.load)
     table.update(face_width=float(face_width), rated_torque=float(requirement.rated_torque),
@@ -45,7 +45,8 @@ def _datasheet(design, spec, errors=None):
 
 def sample_errors(design, requirement):
     """The first ``lost_motion_samples`` seeded assemblies built to the tolerances, as ErrorSets."""
-    from swingdrive.analysis.tolerance import draw_assemblies, tolerances_from_table
+    from swingdrive.analysis.tolerance import draw_assemblies
+    from swingdrive.config import tolerances_from_table
     from swingdrive.te.errors import ErrorSet
 
     spec = tolerances_from_table(requirement.tolerances or None, design)

@@ -148,8 +148,9 @@ def outer_diameter(design, ring_wall: float) -> float:
 def te_p99(design, requirement) -> float:
     """Yield percentile of TE peak-to-peak [arcsec] over ``te_samples`` seeded toleranced assemblies."""
     from swingdrive.analysis.tolerance import monte_carlo
+    from swingdrive.config import tolerances_from_table
 
-    res = monte_carlo(design, requirement.tolerances or None, samples=requirement.te_samples, seed=requirement.seed,
+    res = monte_carlo(design, tolerances_from_table(requirement.tolerances or None, design), samples=requirement.te_samples, seed=requirement.seed,
                       model="linear", combine="loaded")
     return float(np.quantile(res.metric("peak_to_peak"), requirement.yield_) * ARCSEC_PER_RAD)
 

@@ -42,10 +42,10 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
-from swingdrive.config import check_keys, require_number
 from swingdrive.design import RING_ROTATIONS, Design
 from swingdrive.exceptions import ConfigError, DesignError
 from swingdrive.motion import MOTION_LAWS
+from swingdrive.validation import check_keys, require_number
 
 SECTIONS = ("requirement", "bounds", "reference", "tolerances", "load")
 REAL_VARIABLES = ("distribution_radius", "rod_length", "base_radius", "roller_radius", "swing_coefficient", "face_width")
@@ -249,7 +249,7 @@ def requirement_from_dict(data: dict, path: Path | None = None) -> Requirement:
     # tolerances and load are validated where they are used, once, here
     tol = dict(data.get("tolerances", {}))
     if tol:
-        from swingdrive.analysis.tolerance import tolerances_from_table
+        from swingdrive.config import tolerances_from_table
 
         tolerances_from_table(tol, Design(**{k: v for k, v in ref.items() if k != "face_width"}))
     load = dict(data.get("load", {}))
@@ -257,7 +257,7 @@ def requirement_from_dict(data: dict, path: Path | None = None) -> Requirement:
         if key in load:
             raise ConfigError(f"[load].{key}: set it in [requirement] or [bounds] of a requirement file, not in [load]")
     if load:
-        from swingdrive.load import load_spec_from_table
+        from swingdrive.config import load_spec_from_table
 
         load_spec_from_table(dict(load, face_width=ref["face_width"], rated_torque=vals["rated_torque"],
                                   allowable_pressure=vals["allowable_pressure"]))

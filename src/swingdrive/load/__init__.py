@@ -26,7 +26,6 @@ from swingdrive.load.spec import (
     PAPER_RIG_TORQUE_NM,
     LoadSpec,
     hertz_line_contact,
-    load_spec_from_table,
     palmgren_approach,
     reduced_modulus,
 )
@@ -44,7 +43,6 @@ __all__ = [
     "datasheet_positions",
     "hertz_line_contact",
     "linear_gap",
-    "load_spec_from_table",
     "palmgren_approach",
     "reduced_modulus",
     "relative_radius",

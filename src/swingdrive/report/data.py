@@ -11,9 +11,9 @@ from pathlib import Path
 
 import numpy as np
 
-from swingdrive.config import Config, load_config
+from swingdrive.config import Config, errors_from_table, load_config
 from swingdrive.constants import MODELS
-from swingdrive.te import ERROR_GROUPS, errors_from_table, paper_errors, transmission_error
+from swingdrive.te import ERROR_GROUPS, paper_errors, transmission_error
 from swingdrive.te.api import DEFAULT_STEP_DEG  # the library default (ReportOptions reads it from here)
 
 COMPARED_MODELS = MODELS  # the three models of MODEL.md sect. 6, overlaid on the combined curve

@@ -19,8 +19,8 @@ from __future__ import annotations
 import datetime as _dt
 from dataclasses import dataclass, replace
 
-from swingdrive.config import check_keys, require_number
 from swingdrive.exceptions import ConfigError
+from swingdrive.validation import check_keys, require_number
 
 TEXT_KEYS = ("project", "part", "revision", "author", "date")
 NUMBER_KEYS = ("te_peak_to_peak_limit_arcsec", "yield_percent")

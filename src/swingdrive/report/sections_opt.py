@@ -43,7 +43,7 @@ def _mc_combine(opts):
 def tolerance_sections(cfg, opts, req, meta) -> list:
     out = []
     design = cfg.design
-    spec = tol.tolerances_from_table(cfg.tolerances, design)
+    spec = cfg.tolerance_spec(design)
     samples = opts.samples or REPORT_SAMPLES
     seed = 0 if opts.seed is None else opts.seed
     model, combine = _mc_model(opts), _mc_combine(opts)

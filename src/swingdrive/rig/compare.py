@@ -114,7 +114,7 @@ def shift_periodic(values, shift_bins: float):
     return np.fft.irfft(spec, n=P)
 
 
-def compare_with_model(analysis, design, errors, *, model: str = "exact", combine: str = "loaded", base_dir=None,
+def compare_with_model(analysis, design, errors, *, model: str = "exact", combine: str = "loaded",
                        align: bool = True, max_shift_deg: float | None = None, step_deg: float | None = None) -> Comparison:
     """Compare a measured synchronous average with the model TE of ``design`` and ``errors``.
 
@@ -124,8 +124,8 @@ def compare_with_model(analysis, design, errors, *, model: str = "exact", combin
         The measured TE (:func:`swingdrive.rig.analysis.analyze_recording`).
     design : Design
         Must be the design the analysis used (same ratio).
-    errors : dict or ErrorSet
-        The config's ``[errors]`` table (mm, degrees) or an ErrorSet.
+    errors : ErrorSet
+        The drive's errors (a config's ``[errors]`` parsed by :func:`swingdrive.config.errors_from_table`).
     model, combine : str
         TE model and combination of the teeth.
     align : bool
@@ -140,14 +140,12 @@ def compare_with_model(analysis, design, errors, *, model: str = "exact", combin
     Comparison
     """
     from swingdrive.rig.virtual import MODEL_STEP_DEG, model_curve
-    from swingdrive.te import ErrorSet, errors_from_table
 
     if abs(analysis.signed_ratio - design.signed_ratio) > 1e-12:
         raise ConfigError(f"design: signed ratio {design.signed_ratio:g} differs from the analysis' {analysis.signed_ratio:g}")
     if max_shift_deg is not None and not (math.isfinite(max_shift_deg) and max_shift_deg >= 0):
         raise ConfigError(f"max_shift_deg={max_shift_deg!r}: must be a number >= 0 [deg]")
-    err = errors if isinstance(errors, ErrorSet) else errors_from_table(errors, design, base_dir)
-    curve = model_curve(design, err, model=model, combine=combine, step_deg=step_deg or MODEL_STEP_DEG)
+    curve = model_curve(design, errors, model=model, combine=combine, step_deg=step_deg or MODEL_STEP_DEG)
     theta = np.radians(analysis.angle_deg)
     phi = theta * design.signed_ratio
     te_model = np.degrees(np.interp(np.mod(phi, curve["period"]), np.append(curve["wg_angle"], curve["period"]),

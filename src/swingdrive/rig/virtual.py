@@ -29,70 +29,14 @@ by about 1.5 sigma in the tests.
 from __future__ import annotations
 
 import math
-from dataclasses import replace
 
 import numpy as np
 
-from swingdrive.config import check_keys, require_number
 from swingdrive.exceptions import ConfigError
 from swingdrive.rig.analysis import hunting_revolutions
 from swingdrive.rig.synth import EncoderModel, VirtualRig, periodic_te
-from swingdrive.validation import is_integer
 
-RIG_KEYS = (
-    "speed_rpm", "duration_s", "sample_rate_hz", "ripple_fraction", "ripple_hz",
-    "input_accuracy_arcsec", "output_accuracy_arcsec", "input_noise_arcsec", "output_noise_arcsec",
-    "input_lines", "output_lines", "counts_per_line", "angles", "counter_bits", "torque_Nm",
-    "input_start_deg", "input_zero_deg", "output_zero_deg", "seed",
-)
 MODEL_STEP_DEG = 0.1  # WG step of the model curve [deg]; see the module docstring
-
-
-def rig_from_options(table: dict | None, options: dict | None = None) -> VirtualRig:
-    """A :class:`VirtualRig` from a ``[rig]`` table, overridden by options that are not None.
-
-    Parameters
-    ----------
-    table : dict
-        The config's ``[rig]`` table (keys :data:`RIG_KEYS`; unknown keys are errors).
-    options : dict
-        E.g. ``vars(args)`` of the CLI; only the keys of :data:`RIG_KEYS` are used.
-    """
-    table = dict(table or {})
-    check_keys(table, RIG_KEYS, "[rig]")
-    values = {}
-    for key, value in table.items():
-        if key == "angles":
-            values[key] = value
-        elif key in ("input_lines", "output_lines", "counts_per_line", "counter_bits", "seed"):
-            if not is_integer(value):
-                raise ConfigError(f"[rig].{key}={value!r}: must be an integer")
-            values[key] = value
-        else:
-            values[key] = require_number(value, f"[rig].{key}")
-    for key, value in (options or {}).items():
-        if key in RIG_KEYS and value is not None:
-            values[key] = value
-    base = VirtualRig()
-    enc_in, enc_out = base.input_encoder, base.output_encoder
-    cpl = values.pop("counts_per_line", None)
-    for side in ("input", "output"):
-        enc = enc_in if side == "input" else enc_out
-        kw = {}
-        if f"{side}_lines" in values:
-            kw["lines"] = values.pop(f"{side}_lines")
-        if cpl is not None:
-            kw["counts_per_line"] = cpl
-        if f"{side}_accuracy_arcsec" in values:
-            kw["accuracy_arcsec"] = values.pop(f"{side}_accuracy_arcsec")
-        if f"{side}_noise_arcsec" in values:
-            kw["noise_arcsec"] = values.pop(f"{side}_noise_arcsec")
-        enc = replace(enc, **kw) if kw else enc
-        if side == "input":
-            enc_in = enc
-        else:
-            enc_out = enc
-    return replace(base, input_encoder=enc_in, output_encoder=enc_out, **values)
 
 
 def model_curve(design, errors, *, model: str = "exact", combine: str = "loaded", step_deg: float = MODEL_STEP_DEG):
@@ -138,23 +82,20 @@ def model_curve(design, errors, *, model: str = "exact", combine: str = "loaded"
     }
 
 
-def model_te_function(design, errors_table, *, model: str = "exact", combine: str = "loaded", base_dir=None, step_deg: float = MODEL_STEP_DEG):
+def model_te_function(design, errors, *, model: str = "exact", combine: str = "loaded", step_deg: float = MODEL_STEP_DEG):
     """The model TE of a config as a function for :func:`swingdrive.rig.synth.simulate`.
 
     Parameters
     ----------
     design : Design
-    errors_table : dict or ErrorSet
-        The ``[errors]`` table (mm, degrees) or a parsed :class:`~swingdrive.te.ErrorSet`.
+    errors : ErrorSet
+        The drive's errors (a config's ``[errors]`` table parsed by :func:`swingdrive.config.errors_from_table`).
 
     Returns
     -------
     (callable, dict)
         ``te(wg_angle [rad]) -> [rad]`` and the curve of :func:`model_curve`.
     """
-    from swingdrive.te import ErrorSet, errors_from_table
-
-    errors = errors_table if isinstance(errors_table, ErrorSet) else errors_from_table(errors_table, design, base_dir)
     curve = model_curve(design, errors, model=model, combine=combine, step_deg=step_deg)
     return periodic_te(curve["wg_angle"], curve["te"], curve["period"]), curve
 
@@ -167,4 +108,4 @@ def simulate_config(design, errors, rig: VirtualRig = VirtualRig(), *, model: st
     return simulate(te, design.signed_ratio, rig)
 
 
-__all__ = ["RIG_KEYS", "EncoderModel", "model_curve", "model_te_function", "rig_from_options", "simulate_config"]
+__all__ = ["EncoderModel", "model_curve", "model_te_function", "simulate_config"]

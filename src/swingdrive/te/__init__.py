@@ -9,8 +9,6 @@ from swingdrive.te.errors import (
     ERROR_GROUPS,
     ErrorSet,
     WGProfileError,
-    errors_from_table,
-    paper_error_table,
     paper_errors,
     parameter_groups,
     parameter_names,
@@ -18,6 +16,6 @@ from swingdrive.te.errors import (
 
 __all__ = [
     "COMBINES", "ERROR_GROUPS", "ErrorSet", "Influence", "MODELS", "TEResult", "WGProfileError",
-    "errors_from_table", "influence_matrix", "paper_error_table", "paper_errors", "parameter_groups", "parameter_names",
+    "influence_matrix", "paper_errors", "parameter_groups", "parameter_names",
     "ring_revolution", "transmission_error",
 ]

@@ -175,7 +175,7 @@ def _te_options(opts) -> dict:
 
 def _errors_of(cfg):
     """The web page always sends its [errors] fields: all zero means an ideal drive (no paper fallback)."""
-    from swingdrive.te import errors_from_table
+    from swingdrive.config import errors_from_table
 
     return errors_from_table(cfg.errors, cfg.design)
 
@@ -257,7 +257,8 @@ def run_study(cfg, opts, tick):
     The library calls it after every chunk (every assembly of the exact model); cancelling makes
     ``tick`` raise :class:`StudyCancelled`, which stops the run within about one chunk.
     """
-    from swingdrive.analysis.tolerance import monte_carlo, tolerances_from_table
+    from swingdrive.analysis.tolerance import monte_carlo
+    from swingdrive.config import tolerances_from_table
 
     spec = tolerances_from_table(cfg.tolerances, cfg.design)
     return monte_carlo(cfg.design, spec, samples=opts["samples"], seed=opts["seed"], model=opts["model"],
@@ -354,8 +355,7 @@ def create_app(workdir: str | Path | None = None) -> FastAPI:
     @app.get("/api/defaults")
     def defaults():
         """The paper's drive and study conditions, to fill the form."""
-        from swingdrive.analysis.tolerance import default_tolerance_table
-        from swingdrive.te.errors import paper_error_table
+        from swingdrive.config import default_tolerance_table, paper_error_table
 
         return ok({
             "design": Design().to_dict(),
@@ -460,7 +460,7 @@ def create_app(workdir: str | Path | None = None) -> FastAPI:
             "samples": _int_option(opts, "samples", 2000, 1, MAX_EXACT_SAMPLES if model == "exact" else MAX_STUDY_SAMPLES),
             "seed": _int_option(opts, "seed", 0, 0, 2**63 - 1),
         }
-        from swingdrive.analysis.tolerance import tolerances_from_table
+        from swingdrive.config import tolerances_from_table
 
         tolerances_from_table(cfg.tolerances, cfg.design)  # validate now: the error goes next to its field
         for old in [j for j in jobs.values() if j.state != "running"][:-20]:  # keep the last finished ones
@@ -489,7 +489,7 @@ def create_app(workdir: str | Path | None = None) -> FastAPI:
     @app.post("/api/table")
     def table_upload(file: UploadFile = File(...)):
         """A measured WG profile table (CSV ``angle_deg, deviation_mm``): its id names it in ``errors.wg_profile.table``."""
-        from swingdrive.te.errors import read_profile_table
+        from swingdrive.config import read_profile_table
 
         name = safe_filename(file.filename, "table.csv")
         tid = store_table(file.file.read(), tables, work)

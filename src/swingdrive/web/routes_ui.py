@@ -43,7 +43,8 @@ from fastapi.responses import FileResponse, Response
 
 from swingdrive import resolution as _res
 from swingdrive.cli.common import to_jsonable
-from swingdrive.config import loads_config, tomllib, validate_config
+from swingdrive.config import loads_config, validate_config
+from swingdrive.config.core import tomllib
 from swingdrive.constants import ARCSEC_PER_RAD  # noqa: E402
 from swingdrive.exceptions import ConfigError, SwingdriveError
 from swingdrive.report import data as D
@@ -432,7 +433,7 @@ class FullStudyJob:
             def _compute(self):  # run, states, cancel and errors: StudyJob._run
                 from swingdrive.analysis import tolerance as tol
 
-                spec = tol.tolerances_from_table(self.cfg.tolerances, self.cfg.design)
+                spec = self.cfg.tolerance_spec()
                 o = self.opts
                 res = tol.monte_carlo(self.cfg.design, spec, samples=o["samples"], seed=o["seed"], model=o["model"],
                                       combine=o["combine"], callback=self._tick,
@@ -449,9 +450,8 @@ def study_full(request: Request, body: Any = Body(None)):
     a = _app()
     cfg = a.config_of(body)
     o = _study_options(body)
-    from swingdrive.analysis import tolerance as tol
 
-    tol.tolerances_from_table(cfg.tolerances, cfg.design)  # validate now: the error goes next to its field
+    cfg.tolerance_spec()  # validate now: the error goes next to its field
     jobs = request.app.state.jobs
     for old in [j for j in jobs.values() if j.state != "running"][:-20]:
         jobs.pop(old.id, None)
@@ -477,7 +477,7 @@ def sensitivity(body: Any = Body(None)):
     cfg = a.config_of(body)
     o = _study_options(body)
     model = "linear" if o["model"] == "exact" else o["model"]
-    from swingdrive.analysis.tolerance import tolerances_from_table
+    from swingdrive.config import tolerances_from_table
 
     spec = tolerances_from_table(cfg.tolerances, cfg.design)
     if len(spec.groups) < 2:
@@ -508,7 +508,7 @@ def allocate(body: Any = Body(None)):
     target = a._float_option({"options.yield_target": a.options_of(body).get("yield_target", 99.0)}, "options.yield_target",
                                  99.0, 50.0, 99.99, "%") / 100.0
     model = "linear" if o["model"] == "exact" else o["model"]
-    from swingdrive.analysis.tolerance import tolerances_from_table
+    from swingdrive.config import tolerances_from_table
 
     spec = tolerances_from_table(cfg.tolerances, cfg.design)
     res = al.allocate(cfg.design, spec, spec_rad=o["spec_arcsec"] / ARCSEC_PER_RAD, yield_target=target, seed=o["seed"],
@@ -677,7 +677,7 @@ def features():
 
 def load_spec_of(body):
     """The ``[load]`` table of a request (form text coerced), parsed by :mod:`swingdrive.load`."""
-    from swingdrive.load import load_spec_from_table
+    from swingdrive.config import load_spec_from_table
 
     a = _app()
     t = body.get("load") if isinstance(body, dict) else None

@@ -3,14 +3,15 @@
 One file describes a drive and what is wrong with it. Every key is checked: an unknown or
 misspelt key is an error that names it and lists the valid ones, never silently ignored. An empty
 or absent ``[design]`` is the paper's drive (Wei 2020, sect. 5). The sections ``[errors]`` and
-``[tolerances]`` are parsed by :mod:`swingdrive.te.errors` and
-:mod:`swingdrive.analysis.tolerance`; this module only reads the file and dispatches.
+``[tolerances]`` and ``[load]`` are parsed by :mod:`swingdrive.config.errors`,
+:mod:`swingdrive.config.tolerances` and :mod:`swingdrive.config.load` into the typed objects the
+library takes (:class:`~swingdrive.te.errors.ErrorSet`, :class:`~swingdrive.analysis.tolerance.ToleranceSpec`,
+:class:`~swingdrive.load.spec.LoadSpec`); ``[rig]`` and ``[report]`` by their own packages. This
+module reads the file and dispatches.
 """
 
 from __future__ import annotations
 
-import difflib
-import math
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -21,34 +22,19 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
+from swingdrive.analysis.tolerance import ToleranceSpec
+from swingdrive.config.errors import errors_from_table
+from swingdrive.config.load import load_spec_from_table
+from swingdrive.config.rig import rig_from_options
+from swingdrive.config.tolerances import tolerances_from_table
 from swingdrive.design import Design
 from swingdrive.exceptions import ConfigError, shown
-from swingdrive.validation import is_integer, is_real
+from swingdrive.te.errors import ErrorSet
+from swingdrive.validation import check_keys
 
 SECTIONS = ("design", "errors", "tolerances", "rig", "load", "report")
 MAX_CONFIG_BYTES = 10 * 2**20  # [bytes] a config is a few kB; a larger file is a data file given by mistake
 MAX_NESTING = 32  # deepest array/table nesting read; the deepest real config nests ~3
-
-
-def check_keys(table: dict, allowed, where: str) -> None:
-    """Raise :class:`ConfigError` for any key of ``table`` not in ``allowed``."""
-    for key in table:
-        if key not in allowed:
-            hint = difflib.get_close_matches(key, list(allowed), n=1)
-            did = f" (did you mean {hint[0]!r}?)" if hint else ""
-            raise ConfigError(f"{where}: unknown key {key!r}{did}; valid keys: {', '.join(allowed)}")
-
-
-def require_number(value, where: str, *, unit: str = "", allow_negative: bool = True) -> float:
-    """A finite real number, or :class:`ConfigError` naming ``where``."""
-    if not is_real(value):
-        raise ConfigError(f"{where}={value!r}: must be a number{f' [{unit}]' if unit else ''}")
-    value = float(value)
-    if not math.isfinite(value):
-        raise ConfigError(f"{where}={value}: must be finite")
-    if not allow_negative and value < 0:
-        raise ConfigError(f"{where}={value:g}{f' {unit}' if unit else ''}: must not be negative")
-    return value
 
 
 def design_from_table(table: dict | None) -> Design:
@@ -70,6 +56,19 @@ class Config:
     load: Any = None  # the parsed [load] table, a swingdrive.load.LoadSpec (defaults when absent)
     report: dict = field(default_factory=dict)  # title block and requirements of a report (swingdrive.report.meta)
 
+    @property
+    def base_dir(self) -> Path | None:
+        """The folder relative paths in the file (a measured profile table) are read from."""
+        return self.path.parent if self.path else None
+
+    def error_set(self, design: Design | None = None) -> ErrorSet:
+        """The ``[errors]`` table as an :class:`ErrorSet` of ``design`` (default: this config's drive) [mm, rad]."""
+        return errors_from_table(self.errors, design or self.design, base_dir=self.base_dir)
+
+    def tolerance_spec(self, design: Design | None = None) -> ToleranceSpec:
+        """The ``[tolerances]`` table as a :class:`ToleranceSpec` of ``design`` (default: this config's drive) [mm]."""
+        return tolerances_from_table(self.tolerances, design or self.design)
+
 
 def parse_config(data: dict, path: Path | None = None) -> Config:
     check_keys(data, SECTIONS, f"config {path}" if path else "config")
@@ -85,13 +84,6 @@ def parse_config(data: dict, path: Path | None = None) -> Config:
         load=load_spec_from_table(data.get("load")),
         report=dict(data.get("report", {})),
     )
-
-
-def load_spec_from_table(table):
-    """Parse the ``[load]`` table into a :class:`swingdrive.load.LoadSpec` (see :mod:`swingdrive.load.spec`)."""
-    from swingdrive.load.spec import load_spec_from_table as parse
-
-    return parse(table)
 
 
 def load_config(path: str | Path | None) -> Config:
@@ -147,23 +139,17 @@ def _toml(text: str, where: str) -> dict:
 
 
 def validate_config(cfg: Config) -> Config:
-    """Parse every section of ``cfg`` once, so that any bad key or value raises :class:`ConfigError` now.
+    """Parse every section of ``cfg`` once, so that any bad key or value raises :class:`ConfigError` now."""
+    from swingdrive.report.meta import report_meta_from_table
 
-    ``[errors]``, ``[tolerances]`` and ``[rig]`` are parsed by their own packages (imported here
-    when needed, to keep this module light); a broken import is an error, never a skipped check.
-    """
-    import importlib
-
-    base = cfg.path.parent if cfg.path else None
-    checks = (
-        ("errors", "swingdrive.te.errors", "errors_from_table", lambda f: f(cfg.errors, cfg.design, base_dir=base)),
-        ("tolerances", "swingdrive.analysis.tolerance", "tolerances_from_table", lambda f: f(cfg.tolerances, cfg.design)),
-        ("rig", "swingdrive.rig.virtual", "rig_from_options", lambda f: f(cfg.rig)),
-        ("report", "swingdrive.report.meta", "report_meta_from_table", lambda f: f(cfg.report)),
-    )
-    for section, module, name, call in checks:
-        if getattr(cfg, section):
-            call(getattr(importlib.import_module(module), name))
+    if cfg.errors:
+        cfg.error_set()
+    if cfg.tolerances:
+        cfg.tolerance_spec()
+    if cfg.rig:
+        rig_from_options(cfg.rig)
+    if cfg.report:
+        report_meta_from_table(cfg.report)
     return cfg
 
 
@@ -171,25 +157,4 @@ def loads_config(text: str) -> Config:
     """Parse a TOML string (used by the web app and tests)."""
     return parse_config(_toml(text, "config"))
 
-
-def as_table(value: Any, where: str) -> dict:
-    if not isinstance(value, dict):
-        raise ConfigError(f"{where}={value!r}: must be a table {{...}}")
-    return value
-
-
-def harmonic_entries(harmonics, where: str) -> list:
-    """Check a list of ``{order, ...}`` tables (WG profile harmonics) and return ``(where_k, table, order)``
-    for each: the list must be a list, each entry a table with a positive integer ``order``."""
-    if not isinstance(harmonics, list):
-        raise ConfigError(f"{where}={harmonics!r}: must be a list of tables")
-    out = []
-    for k, h in enumerate(harmonics):
-        hw = f"{where}[{k}]"
-        h = as_table(h, hw)
-        order = h.get("order")
-        if not is_integer(order) or order < 1:
-            raise ConfigError(f"{hw}.order={order!r}: must be a positive integer")
-        out.append((hw, h, order))
-    return out
 
