@@ -76,3 +76,16 @@ def harmonic_entries(harmonics, where: str) -> list:
         out.append((hw, h, order))
     return out
 
+
+
+def is_finite_real(value) -> bool:
+    """``value`` is a real number (see :func:`is_real`) and finite."""
+    return is_real(value) and math.isfinite(value)
+
+
+def require_integer(value, where: str, *, minimum: int = 1) -> int:
+    """An integer of at least ``minimum``, or :class:`ConfigError` naming ``where``, the value and the rule."""
+    if not is_integer(value) or value < minimum:
+        rule = {1: "a positive integer", 0: "a non-negative integer"}.get(minimum, f"an integer of at least {minimum}")
+        raise ConfigError(f"{where}={value!r}: must be {rule}")
+    return int(value)

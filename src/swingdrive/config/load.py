@@ -9,11 +9,11 @@ import math
 
 from swingdrive.exceptions import ConfigError
 from swingdrive.load.spec import CONTACT_LAWS, LOAD_KEYS, PARTS, STEEL_E_GPA, STEEL_NU, LoadSpec
-from swingdrive.validation import check_keys
+from swingdrive.validation import check_keys, is_real
 
 
 def _number(value, where: str, unit: str, *, positive: bool = True, bounds=None) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
+    if not is_real(value):
         raise ConfigError(f"{where}={value!r}: must be a number [{unit}]")
     value = float(value)
     if not math.isfinite(value):

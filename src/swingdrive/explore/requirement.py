@@ -32,7 +32,6 @@ sect. 6), and limits that the paper's drive meets with room (its outer diameter 
 
 from __future__ import annotations
 
-import math
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -45,7 +44,7 @@ else:  # pragma: no cover
 from swingdrive.design import RING_ROTATIONS, Design
 from swingdrive.exceptions import ConfigError, DesignError
 from swingdrive.motion import MOTION_LAWS
-from swingdrive.validation import check_keys, require_number
+from swingdrive.validation import check_keys, is_integer, require_integer, require_number
 
 SECTIONS = ("requirement", "bounds", "reference", "tolerances", "load")
 REAL_VARIABLES = ("distribution_radius", "rod_length", "base_radius", "roller_radius", "swing_coefficient", "face_width")
@@ -136,7 +135,7 @@ def _pair_list(value, where):
         raise ConfigError(f"{where}={value!r}: must be a non-empty list of [ring_teeth, waves] pairs")
     pairs = []
     for k, p in enumerate(value):
-        ok = isinstance(p, list) and len(p) == 2 and all(isinstance(v, int) and not isinstance(v, bool) for v in p)
+        ok = isinstance(p, list) and len(p) == 2 and all(is_integer(v) for v in p)
         if not ok or p[1] < 1 or p[0] <= p[1]:
             raise ConfigError(f"{where}[{k}]={p!r}: must be [ring_teeth, waves], integers with ring_teeth > waves >= 1")
         pairs.append((int(p[0]), int(p[1])))
@@ -181,10 +180,7 @@ def requirement_from_dict(data: dict, path: Path | None = None) -> Requirement:
                 raise ConfigError(f"{where}={value!r}: choose one of {', '.join(RING_ROTATIONS)}")
             vals[key] = value
         elif key in ("te_samples", "lost_motion_samples", "seed"):
-            if isinstance(value, bool) or not isinstance(value, int) or value < (0 if key == "seed" else 1):
-                rule = "a non-negative integer" if key == "seed" else "a positive integer"
-                raise ConfigError(f"{where}={value!r}: must be {rule}")
-            vals[key] = value
+            vals[key] = require_integer(value, where, minimum=0 if key == "seed" else 1)
         elif key == "yield":
             v = require_number(value, where)
             if not 0.0 < v < 1.0:
@@ -294,7 +290,3 @@ def load_requirement(path: str | Path | None) -> Requirement:
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"requirement={str(path)!r}: not valid TOML ({exc})") from None
     return requirement_from_dict(data, path)
-
-
-def is_finite_number(v) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)

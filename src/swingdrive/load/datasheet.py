@@ -38,6 +38,7 @@ from swingdrive.load.solver import (
     zero_torque_interval,
 )
 from swingdrive.load.spec import LoadSpec
+from swingdrive.validation import require_integer
 
 LOST_MOTION_FRACTION = 0.03  # +/-3 % of the rated torque (GB/T 40731, reducer makers' datasheets)
 RIGIDITY_FRACTIONS = (0.5, 1.0)  # secant between 50 % and 100 % of the rated torque
@@ -54,8 +55,7 @@ def datasheet_positions(design, n: int = DEFAULT_POSITIONS) -> np.ndarray:
     (so every ring space and rod is seen) while the mesh advances by one tooth pitch (so the load
     sharing is sampled at ``n`` phases, not at the few that plain ring-revolution steps alias to).
     """
-    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
-        raise ConfigError(f"positions={n!r}: must be a positive integer")
+    require_integer(n, "positions")
     span = 2.0 * np.pi * design.ratio + 2.0 * np.pi / design.movable_teeth
     return np.arange(n) * span / n
 
@@ -256,8 +256,7 @@ def datasheet(design, load: LoadSpec, errors=None, model: str = "exact", wg_angl
     """
     from swingdrive.te.api import ring_revolution
 
-    if isinstance(n_torque, bool) or not isinstance(n_torque, (int, np.integer)) or n_torque < 3:
-        raise ConfigError(f"n_torque={n_torque!r}: must be an integer of at least 3")
+    require_integer(n_torque, "n_torque", minimum=3)
     phi = datasheet_positions(design) if wg_angle is None else np.atleast_1d(np.asarray(wg_angle, dtype=float))
     ts = tooth_set(design, load, phi, errors, model)
     capacity = _capacity_from_set(ts, load)
