@@ -18,7 +18,7 @@ A requirement (TOML) states the duty and the limits, not the dimensions:
     Optional: the design to start from (``Design`` keys plus ``face_width``); default the paper's
     drive (Wei 2020, sect. 5) with a 10 mm face width. It is placed in the initial population.
 ``[tolerances]``
-    Optional, as in a design config (:func:`swingdrive.analysis.tolerance.tolerances_from_table`);
+    Optional, as in a design config (:func:`swingdrive.config.tolerances_from_table`);
     absent = the paper's study condition, 0.006 mm on each error.
 ``[load]``
     Optional material and contact-law keys passed to the loaded-drive model (``face_width``,
