@@ -198,7 +198,7 @@ def cmd_draw(args) -> int:
     design = load_config_warned(args.config).design
     fig = plot_profiles(design) if args.profiles else plot_drive(design, math.radians(float(angle[0])))
     try:
-        save_figure(fig, args.out, dpi=args.dpi)
+        save_figure(fig, args.out, dpi=args.dpi, where="--out")
     finally:
         plt.close(fig)
     if args.json:

@@ -153,6 +153,7 @@ def cmd_stiffness(args) -> int:
     if png:
         import matplotlib.pyplot as plt
 
+        from swingdrive.plot import save_figure
         from swingdrive.plot.load_plots import plot_torque_angle
 
         fig, ax = plt.subplots(figsize=(6.5, 4.5))
@@ -160,8 +161,7 @@ def cmd_stiffness(args) -> int:
         ax.set_title(f"torque-angle curve, lost motion {ds.lost_motion_arcmin:.3f}', "
                      f"rigidity {ds.rigidity_Nm_per_arcmin:.1f} N·m/arcmin")
         fig.tight_layout()
-        fig.savefig(png, dpi=130)
-        plt.close(fig)
+        save_figure(fig, png, dpi=130, where="--plot", tight=False, close=True, formats=None)
     d = ds.to_dict()
     if args.json:
         summary = {k: v for k, v in d.items() if k not in ("curve", "points", "load_sharing", "loaded_te_arcsec")}

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import csv
 import math
 import sys
 from pathlib import Path
@@ -42,25 +41,20 @@ def cmd_te(args) -> int:
     res = transmission_error(cfg.design, errors, phi, model=args.model, combine=args.combine, tooth=args.tooth,
                              step_deg=args.step_deg, load=cfg.load)
     if csv_path:
-        with csv_path.open("w", newline="") as fh:
-            w = csv.writer(fh)
-            w.writerow(["wg_angle_deg", "ring_angle_deg", "te_deg", "te_arcsec", "valid"] + (["jam"] if args.combine == "rigid" else []))
-            for p in res.to_dict()["points"]:
-                w.writerow([f"{p['wg_angle_deg']:.6f}", f"{p['ring_angle_deg']:.6f}",
-                            "" if p["te_deg"] is None else f"{p['te_deg']:.9e}",
-                            "" if p["te_arcsec"] is None else f"{p['te_arcsec']:.6e}", int(p["valid"])]
-                           + ([int(p["jam"])] if args.combine == "rigid" else []))
+        from swingdrive.io.tables import write_te_csv
+
+        write_te_csv(csv_path, res, jam=args.combine == "rigid")
     if png_path:
         import matplotlib.pyplot as plt
 
+        from swingdrive.plot import save_figure
         from swingdrive.plot.te_plots import plot_te
 
         fig, ax = plt.subplots(figsize=(9, 3.8))
         plot_te(res, ax, unit="arcsec")
         ax.set_title(f"TE, model {res.model}, combine {res.combine}" + (f", tooth {args.tooth}" if args.combine == "single" else ""))
         fig.tight_layout()
-        fig.savefig(png_path, dpi=120)
-        plt.close(fig)
+        save_figure(fig, png_path, dpi=120, where="--plot", tight=False, close=True, formats=None)
     if args.json:
         print_json(res.to_dict())
         return 0
@@ -117,12 +111,10 @@ def cmd_paper(args) -> int:
     print("computing the paper's study (Wei 2020, sect. 5) ...", file=sys.stderr)
     study = paper_study(models=models, combine=args.combine, step_deg=args.step_deg)
     files = plot_paper_study(study, str(out) + "/")
+    from swingdrive.io.tables import write_curve_csv
+
     for (g, m), res in study.curves.items():
-        with (out / f"curve_{g}_{m}.csv").open("w", newline="") as fh:
-            w = csv.writer(fh)
-            w.writerow(["ring_angle_deg", "te_deg", "valid"])
-            for q, t, ok in zip(np.degrees(res.ring_angle), res.te_deg, res.valid):
-                w.writerow([f"{q:.6f}", f"{t:.9e}" if ok else "", int(ok)])
+        write_curve_csv(out / f"curve_{g}_{m}.csv", res.ring_angle, res.te_deg, res.valid)
     summary = study.to_dict()
     import json
 

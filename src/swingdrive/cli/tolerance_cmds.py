@@ -66,10 +66,9 @@ def _tolerance_spec(cfg):
 
 
 def _save(fig, path):
-    import matplotlib.pyplot as plt
+    from swingdrive.plot import save_figure
 
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    save_figure(fig, path, dpi=120, where="--plot", tight=False, close=True, formats=None)
 
 
 def cmd_tolerance(args) -> int:

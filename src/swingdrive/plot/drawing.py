@@ -165,17 +165,41 @@ def plot_profiles(design, ax=None, *, title: str | None = None):
     return fig
 
 
-def save_figure(fig, path, dpi: int = 150) -> None:
-    """Save a figure; the format follows the extension (``.png`` or ``.svg``)."""
+def save_figure(fig, path, dpi: int = 150, *, where: str = "path", tight: bool = True, close: bool = False,
+                formats: tuple | None = ("png", "svg")) -> None:
+    """Save a figure; the format follows the extension (one of ``formats``; ``None``: any Matplotlib writes).
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+    path : str or Path
+        The file to write.
+    dpi : int
+        Resolution of a PNG [dots per inch].
+    where : str
+        The name the caller knows ``path`` by (a CLI passes its option, e.g. ``"--plot"``), used in
+        the error message.
+    tight : bool
+        Crop the figure to its drawn content.
+    close : bool
+        Close the figure afterwards (frees its memory under pyplot).
+    formats : tuple of str or None
+        The extensions accepted; ``None`` leaves the check to Matplotlib (a CLI has checked already).
+    """
     from pathlib import Path
 
     from swingdrive.exceptions import ConfigError
 
     path = Path(path)
     fmt = path.suffix.lower().lstrip(".")
-    if fmt not in ("png", "svg"):
-        raise ConfigError(f"--out={str(path)!r}: the extension must be .png or .svg")
+    if formats is not None and fmt not in formats:
+        raise ConfigError(f"{where}={str(path)!r}: the extension must be {' or '.join('.' + f for f in formats)}")
     try:
-        fig.savefig(path, dpi=dpi, bbox_inches="tight", format=fmt)
+        fig.savefig(path, dpi=dpi, bbox_inches="tight" if tight else None, format=fmt or None)
     except OSError as exc:
-        raise ConfigError(f"--out={str(path)!r}: cannot write the file ({exc.strerror or exc})") from None
+        raise ConfigError(f"{where}={str(path)!r}: cannot write the file ({exc.strerror or exc})") from None
+    finally:
+        if close:
+            import matplotlib.pyplot as plt
+
+            plt.close(fig)
