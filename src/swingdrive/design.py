@@ -229,6 +229,7 @@ class Design:
 
     @classmethod
     def keys(cls) -> tuple[str, ...]:
+        """Names of the design fields, in declaration order (the keys of a config's ``[design]`` table)."""
         return tuple(f.name for f in fields(cls))
 
 

@@ -48,10 +48,12 @@ def cross(a, b):
 
 
 def dot(a, b):
+    """2-D dot product ``a . b = a_x b_x + a_y b_y`` over the trailing axis (broadcasting)."""
     return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1]
 
 
 def unit(vec):
+    """Unit vectors ``vec / |vec|`` along the trailing axis (dimensionless; ``vec`` in any unit)."""
     return vec / np.linalg.norm(vec, axis=-1, keepdims=True)
 
 
@@ -231,25 +233,31 @@ class ProfileChecks:
 
     @property
     def ring_undercut(self) -> bool:
+        """True if the ring pitch curve's smallest radius of curvature is below the roller radius."""
         return self.ring_min_curvature_radius_mm < self.roller_radius_mm
 
     @property
     def wg_undercut(self) -> bool:
+        """True if the WG pitch curve's smallest radius of curvature is below the roller radius."""
         return self.wg_min_curvature_radius_mm < self.roller_radius_mm
 
     @property
     def undercut(self) -> bool:
+        """True if either profile (ring or wave generator) is undercut."""
         return self.ring_undercut or self.wg_undercut
 
     @property
     def ring_undercut_margin_mm(self) -> float:
+        """Ring pitch-curve radius of curvature minus roller radius [mm]; negative means undercut."""
         return self.ring_min_curvature_radius_mm - self.roller_radius_mm
 
     @property
     def wg_undercut_margin_mm(self) -> float:
+        """WG pitch-curve radius of curvature minus roller radius [mm]; negative means undercut."""
         return self.wg_min_curvature_radius_mm - self.roller_radius_mm
 
     def messages(self) -> list[str]:
+        """One readable line per undercut profile (radii in [mm]); empty if neither is undercut."""
         out = []
         if self.ring_undercut:
             out.append(

@@ -69,6 +69,7 @@ class MeshState:
 
     @property
     def lift(self):
+        """True where the tooth is in its lift interval (``phase mod 2 pi`` in ``[0, pi]``), see :func:`is_lift`."""
         return is_lift(self.phase)
 
     @property

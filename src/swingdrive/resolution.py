@@ -58,4 +58,5 @@ def te_note() -> str:
 
 
 def index_note() -> str:
+    """The one line that states the resolution of variance-based indices under a table."""
     return f"indices below {INDEX_RESOLUTION:g} in magnitude (round-off) are shown as 0."

@@ -56,6 +56,7 @@ def require_number(value, where: str, *, unit: str = "", allow_negative: bool = 
 
 
 def as_table(value: Any, where: str) -> dict:
+    """``value`` itself if it is a table (dict), or :class:`ConfigError` naming ``where``."""
     if not isinstance(value, dict):
         raise ConfigError(f"{where}={value!r}: must be a table {{...}}")
     return value

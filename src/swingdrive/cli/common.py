@@ -16,6 +16,7 @@ from swingdrive.io.jsonable import to_jsonable  # noqa: F401  (re-exported: swin
 
 
 def add_config_argument(parser) -> None:
+    """Add the optional positional ``config`` argument (a TOML file; default the paper's drive)."""
     parser.add_argument("config", nargs="?", default=None, help="TOML config file (default: the paper's drive, no errors)")
 
 
@@ -123,6 +124,7 @@ def positive_float(text: str, name: str, unit: str = "") -> float:
 
 
 def print_json(obj) -> None:
+    """Print ``obj`` as one JSON document on stdout (:func:`to_jsonable`: NaN as ``null``, infinity as ``"inf"``)."""
     json.dump(to_jsonable(obj), sys.stdout, indent=1, allow_nan=False)
     sys.stdout.write("\n")
 

@@ -64,6 +64,10 @@ def _check_value(check) -> str:
 
 
 def cmd_design(args) -> int:
+    """``swingdrive design``: derived quantities ([mm], [deg], [N·m]) and design checks of a config.
+
+    Exit 0; 2 on bad input or, with ``--strict``, a failing check.
+    """
     from swingdrive.checks import design_checks
     from swingdrive.kinematics import design_summary
     from swingdrive.load import torque_capacity
@@ -98,6 +102,10 @@ def cmd_design(args) -> int:
 
 
 def cmd_kinematics(args) -> int:
+    """``swingdrive kinematics``: mesh state of one tooth at the given WG angles [deg] (lengths [mm]).
+
+    Exit 0; 2 on bad input.
+    """
     from swingdrive.kinematics import mesh_state
 
     design = load_config_warned(args.config).design
@@ -158,6 +166,10 @@ def cmd_kinematics(args) -> int:
 
 
 def cmd_profile(args) -> int:
+    """``swingdrive profile``: export the actual profiles as CSV, DXF or SVG within ``--chord-tol`` [mm].
+
+    Exit 0; 2 on bad input.
+    """
     from swingdrive.io.export import EXPORT_FORMATS, export_profiles
 
     fmt = args.format
@@ -186,6 +198,10 @@ def cmd_profile(args) -> int:
 
 
 def cmd_draw(args) -> int:
+    """``swingdrive draw``: picture (PNG/SVG) of the drive at one WG angle [deg], or of the profiles.
+
+    Exit 0; 2 on bad input.
+    """
     import matplotlib.pyplot as plt
 
     from swingdrive.plot.drawing import plot_drive, plot_profiles, save_figure
@@ -209,6 +225,7 @@ def cmd_draw(args) -> int:
 
 
 def register(subparsers) -> None:
+    """Add the ``design``, ``kinematics``, ``profile`` and ``draw`` commands to ``subparsers``."""
     p = subparsers.add_parser("design", help="check a design and report its derived quantities and undercut")
     add_config_argument(p)
     p.add_argument("--json", action="store_true", help="machine-readable output on stdout")

@@ -24,6 +24,10 @@ def _fmt(v):
 
 
 def cmd_optimize(args) -> int:
+    """``swingdrive optimize``: NSGA-II search of a requirement's design space, Pareto front to ``--out``.
+
+    Writes design_NNN.toml, front.csv and pareto.png. Exit 0; 2 on bad input.
+    """
     from swingdrive.explore.objectives import default_objectives, parse_objectives
     from swingdrive.explore.output import (
         check_targets,
@@ -80,6 +84,10 @@ def cmd_optimize(args) -> int:
 
 
 def cmd_sweep(args) -> int:
+    """``swingdrive sweep``: objectives of a design over a one- or two-parameter grid (table, JSON, plot).
+
+    Exit 0; 2 on bad input.
+    """
     from swingdrive.config import load_config
     from swingdrive.explore.objectives import parse_objectives
     from swingdrive.explore.requirement import (
@@ -142,6 +150,7 @@ def _raw_load_table(cfg) -> dict:
 
 
 def register(subparsers) -> None:
+    """Add the ``optimize`` and ``sweep`` commands to ``subparsers``."""
     from swingdrive.explore.search import (
         DEFAULT_GENERATIONS,
         DEFAULT_MAX_DESIGNS,

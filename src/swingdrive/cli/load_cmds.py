@@ -63,6 +63,11 @@ def _fnum(v, fmt="{:.4g}"):
 
 
 def cmd_load(args) -> int:
+    """``swingdrive load``: equilibrium of the loaded drive at one torque [N·m].
+
+    Ring deviation [arcsec], stiffness [N·m/arcmin], forces [N], Hertz pressures [MPa]. Exit 0; 2 on bad
+    input or, with ``--strict``, a torque beyond capacity or a preload above the allowable.
+    """
     from swingdrive.load import solve_load
     from swingdrive.te.api import ring_revolution
 
@@ -141,6 +146,11 @@ def cmd_load(args) -> int:
 
 
 def cmd_stiffness(args) -> int:
+    """``swingdrive stiffness``: datasheet of the loaded drive (torque-angle curve, lost motion, rigidity).
+
+    Lost motion and backlash [arcmin], rigidity [N·m/arcmin], capacity [N·m]. Exit 0; 2 on bad
+    input or, with ``--strict``, a datasheet warning.
+    """
     from swingdrive.load import datasheet
 
     cfg = load_config_warned(args.config)
@@ -193,6 +203,7 @@ def cmd_stiffness(args) -> int:
 
 
 def register(sub) -> None:
+    """Add the ``load`` and ``stiffness`` commands to ``sub``."""
     torque = bounded_number("--torque", unit="N·m")
     p = sub.add_parser("load", help="equilibrium of the loaded drive: deviation, forces, Hertz pressures, stiffness")
     add_config_argument(p)

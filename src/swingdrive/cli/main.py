@@ -42,6 +42,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The ``swingdrive`` argument parser with every command module's subcommands registered."""
     parser = _Parser(prog="swingdrive", description="Design and transmission-error analysis of swing-rod movable teeth drives.")
     parser.add_argument("--version", action="version", version=f"swingdrive {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
@@ -66,6 +67,12 @@ def use_file_backend() -> None:
 
 
 def main(argv=None) -> int:
+    """Run the ``swingdrive`` command line ``argv`` (default ``sys.argv[1:]``) and return its exit code.
+
+    0 on success (or the command's own code, e.g. 1 from ``allocate`` when the budget is not met);
+    2 (3 for unusable data files) on a user error, printed as one line on stderr; 2 with no
+    command; 141 when the reader of stdout has gone; 130 on Ctrl-C.
+    """
     from swingdrive.cli.guard import check_args, option_names
     from swingdrive.io.safe_write import describe_os_error
 

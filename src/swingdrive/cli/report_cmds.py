@@ -16,6 +16,10 @@ SERVE_HOST = "127.0.0.1"  # the app has no authentication: it listens on the loo
 
 
 def cmd_report(args) -> int:
+    """``swingdrive report``: a self-contained HTML report (with ``--pdf`` also a PDF) of a config.
+
+    Exit 0; 2 on bad input.
+    """
     from swingdrive.config import load_config
     from swingdrive.report import ReportOptions, build_report
 
@@ -79,6 +83,10 @@ def _check_port(port: int, host: str = SERVE_HOST) -> None:
 
 
 def cmd_serve(args) -> int:
+    """``swingdrive serve``: run the local web app until Ctrl-C.
+
+    Exit 0; 2 on a bad host or port or missing web extras.
+    """
     try:
         import uvicorn
 
@@ -96,6 +104,7 @@ def cmd_serve(args) -> int:
 
 
 def register(subparsers) -> None:
+    """Add the ``report`` and ``serve`` commands to ``subparsers``."""
     p = subparsers.add_parser("report", help="write a self-contained HTML report (optionally PDF) of a config")
     add_config_argument(p)
     p.add_argument("--out", default="report.html", help="HTML file to write (default report.html)")

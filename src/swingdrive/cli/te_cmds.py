@@ -31,6 +31,10 @@ def _errors_of(cfg):
 
 
 def cmd_te(args) -> int:
+    """``swingdrive te``: TE of a config over WG angles (peak-to-peak, max, RMS [arcsec]; CSV and plot).
+
+    Exit 0; 2 on bad input.
+    """
     from swingdrive.te import transmission_error
 
     cfg = load_config_warned(args.config)
@@ -91,6 +95,10 @@ def cmd_te(args) -> int:
 
 
 def cmd_paper(args) -> int:
+    """``swingdrive paper``: the paper's study (Wei 2020, sect. 5) as figures, curves and summary.json (TE [deg]).
+
+    Exit 0; 2 on bad input.
+    """
     from swingdrive.design import PAPER_DESIGN
     from swingdrive.plot.te_plots import plot_paper_study
     from swingdrive.te.api import ring_revolution
@@ -149,6 +157,10 @@ def cmd_paper(args) -> int:
 
 
 def cmd_verify(args) -> int:
+    """``swingdrive verify``: the linear and paper models against the exact contact solution ([arcsec]).
+
+    Exit 0; 2 on bad input.
+    """
     from swingdrive.te.api import ring_revolution
     from swingdrive.te.study import verify
 
@@ -191,6 +203,7 @@ def cmd_verify(args) -> int:
 
 
 def register(sub) -> None:
+    """Add the ``te``, ``paper`` and ``verify`` commands to ``sub``."""
     p = sub.add_parser("te", help="transmission error of a config over WG angles")
     add_config_argument(p)
     p.add_argument("--model", choices=MODELS, default="linear")

@@ -72,6 +72,10 @@ def _save(fig, path):
 
 
 def cmd_tolerance(args) -> int:
+    """``swingdrive tolerance``: Monte Carlo of the TE [arcsec] of drives built to the ``[tolerances]``.
+
+    With ``--loaded`` also lost motion [arcmin], backlash, preload [N]. Exit 0; 2 on bad input.
+    """
     from swingdrive.analysis.tolerance import monte_carlo
 
     cfg = load_config_warned(args.config)
@@ -166,6 +170,10 @@ def _print_loaded(r):
 
 
 def cmd_sensitivity(args) -> int:
+    """``swingdrive sensitivity``: one-at-a-time ranking (TE [deg]) or Sobol indices of the error groups.
+
+    Exit 0; 2 on bad input.
+    """
     cfg = load_config_warned(args.config)
     png_path = plot_path(args.plot)
     if args.method == "oat":
@@ -221,6 +229,10 @@ def cmd_sensitivity(args) -> int:
 
 
 def cmd_allocate(args) -> int:
+    """``swingdrive allocate``: cheapest tolerances meeting a TE [arcsec] or lost-motion [arcmin] budget.
+
+    Exit 0 if the allocation meets the budget at the yield, 1 if not; 2 on bad input.
+    """
     from swingdrive.analysis.allocation import allocate
 
     lost = args.spec_lost_motion_arcmin is not None
@@ -274,6 +286,7 @@ def _common(p, *, samples, model_default="linear", combine_default="loaded", mod
 
 
 def register(subparsers) -> None:
+    """Add the ``tolerance``, ``sensitivity`` and ``allocate`` commands to ``subparsers``."""
     from swingdrive.analysis.defaults import DEFAULT_OPT_SAMPLES, DEFAULT_SAMPLES, DEFAULT_SOBOL_SAMPLES, DEFAULT_VERIFY_SAMPLES
 
     p = subparsers.add_parser("tolerance", help="Monte Carlo of TE over drives built to the [tolerances]")

@@ -71,6 +71,11 @@ class Config:
 
 
 def parse_config(data: dict, path: Path | None = None) -> Config:
+    """A :class:`Config` from an already-read TOML document ``data``; ``path`` names it in messages.
+
+    Unknown sections are a :class:`ConfigError`; ``[design]`` and ``[load]`` are validated here,
+    the other tables are kept as given (``{}`` if absent).
+    """
     check_keys(data, SECTIONS, f"config {path}" if path else "config")
     for name in SECTIONS:
         if name in data and not isinstance(data[name], dict):

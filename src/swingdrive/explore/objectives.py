@@ -52,6 +52,24 @@ PROFILE_SAMPLES = 2048  # as kinematics.design_summary, so outer_diameter re-eva
 
 @dataclass(frozen=True)
 class Objective:
+    """A registered objective of the design search: its name, sense, unit and description.
+
+    Attributes
+    ----------
+    name : str
+        Key in :data:`OBJECTIVES` and in ``Evaluation.objectives``.
+    sense : {"min", "max"}
+        Whether the search minimises or maximises it.
+    unit : str
+        Unit of its value (``"mm"``, ``"deg"``, ``"arcsec"``, ``"N·m"``, ``"N·m/arcmin"``, ``"arcmin"``).
+    description : str
+        One line for tables and help texts.
+    needs_load : bool
+        It is computed from the loaded drive (:mod:`swingdrive.load`).
+    monte_carlo : bool
+        It is a percentile over seeded toleranced assemblies.
+    """
+
     name: str
     sense: str  # "min" | "max"
     unit: str
@@ -117,6 +135,7 @@ class Evaluation:
 
     @property
     def feasible(self) -> bool:
+        """True if the design validated, has margins, and every margin is met (``>= 0``)."""
         return self.error is None and bool(self.margins) and all(v >= 0.0 for v in self.margins.values())
 
     @property

@@ -48,6 +48,7 @@ def toml_dumps(tables: dict, header: str = "") -> str:
 
 
 def load_section_supported() -> bool:
+    """True if the config layer knows a ``[load]`` section (the loaded-drive model is installed)."""
     from swingdrive.config import SECTIONS
 
     return "load" in SECTIONS
@@ -70,6 +71,20 @@ def design_tables(params: dict, requirement) -> dict:
 
 
 def design_config_text(ev, requirement, objectives, index: int | None = None) -> str:
+    """The TOML text of one evaluated design's config, headed by a comment with its objective values.
+
+    Parameters
+    ----------
+    ev : Evaluation
+        The evaluated design (its ``params`` become the ``[design]`` table, lengths in [mm], angles in [rad]).
+    requirement : Requirement
+        Supplies the ``[tolerances]`` and ``[load]`` tables (face width [mm], rated torque [N·m],
+        allowable pressure [MPa]).
+    objectives : sequence of str
+        Names of the objectives listed in the header, each with its unit.
+    index : int, optional
+        1-based position on the Pareto front, shown in the header as ``design NNN``.
+    """
     what = f"design {index:03d} of the Pareto front" if index is not None else "design"
     lines = [f"{what} (swingdrive optimize); objectives:"]
     from swingdrive.explore.objectives import OBJECTIVES
@@ -81,6 +96,7 @@ def design_config_text(ev, requirement, objectives, index: int | None = None) ->
 
 
 def planned_paths(out_dir: Path, n: int) -> dict:
+    """The files a front of ``n`` designs would be written to: ``configs`` (list), ``csv`` and ``plot``."""
     return {"configs": [out_dir / f"design_{i + 1:03d}.toml" for i in range(n)], "csv": out_dir / "front.csv",
             "plot": out_dir / "pareto.png"}
 

@@ -117,6 +117,7 @@ class Requirement:
     path: Path | None = None
 
     def to_dict(self) -> dict:
+        """Plain values, the unit in each key's name ([N·m], [mm], [MPa], [deg], [arcsec], [arcmin])."""
         return {
             "ratio": self.ratio, "tooth_pairs": [list(p) for p in self.tooth_pairs], "ring_rotation": self.ring_rotation,
             "rated_torque_Nm": self.rated_torque, "max_outer_diameter_mm": self.max_outer_diameter,

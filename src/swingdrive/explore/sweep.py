@@ -65,6 +65,7 @@ class SweepResult:
     info: dict = field(default_factory=dict)
 
     def to_dict(self) -> dict:
+        """Plain values for ``--json``: swept parameters and metrics with their units, ``valid``, ``reasons``, ``base``."""
         from swingdrive.explore.objectives import OBJECTIVES
 
         return {

@@ -112,6 +112,7 @@ class TorqueAngleCurve:
     angle_arcmin: np.ndarray
 
     def to_dict(self) -> list:
+        """The curve as a list of ``{"torque_Nm": [N·m], "angle_arcmin": [arcmin]}`` points, in order."""
         return [{"torque_Nm": float(t), "angle_arcmin": float(a)} for t, a in zip(self.torque_Nm, self.angle_arcmin)]
 
 
@@ -178,6 +179,7 @@ class Datasheet:
 
     @property
     def curve(self) -> TorqueAngleCurve:
+        """The torque--angle curve (torque [N·m], ring wind-up [arcmin]) as a :class:`TorqueAngleCurve`."""
         return TorqueAngleCurve(self.curve_torque_Nm, self.curve_angle_arcmin)
 
     def to_dict(self, arrays: bool = True) -> dict:

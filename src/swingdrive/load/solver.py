@@ -506,10 +506,12 @@ class LoadSolution:
 
     @property
     def dtheta_arcsec(self):
+        """Ring deviation ``dtheta`` [arcsec] (TE sign: negative = ring behind), same shape as ``dtheta``."""
         return self.dtheta / RAD_PER_ARCSEC
 
     @property
     def stiffness_Nm_per_arcmin(self):
+        """Tangent torsional stiffness ``-dT/d(dtheta)`` [N·m/arcmin] (``stiffness`` is in [N·m/rad])."""
         return self.stiffness * RAD_PER_ARCMIN
 
     @property

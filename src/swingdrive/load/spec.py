@@ -128,6 +128,7 @@ class LoadSpec:
 
     @property
     def poisson(self) -> dict:
+        """Poisson's ratio per part [-] (``roller``, ``wg``, ``ring``)."""
         return dict(self.poisson_ratio)
 
     def e_star(self, part: str) -> float:
@@ -136,6 +137,10 @@ class LoadSpec:
         return reduced_modulus(e["roller"], nu["roller"], e[part], nu[part])
 
     def to_dict(self) -> dict:
+        """The spec as plain values in the ``[load]`` table's units ([N·m], [mm], [N/mm], [GPa], [MPa], [N·m/arcmin]).
+
+        ``youngs_modulus`` and ``poisson_ratio`` are given as ``{part: value}`` dicts.
+        """
         out = asdict(self)
         out["youngs_modulus"] = self.modulus
         out["poisson_ratio"] = self.poisson
