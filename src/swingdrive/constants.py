@@ -30,6 +30,6 @@ LINEAR_COMBINES = ("single", "loaded")  # combines linear in the per-tooth TE (r
 
 # --- default WG steps [deg] ---------------------------------------------------------------------------
 TE_STEP_DEG = 0.5  # a TE curve: 4320 points per ring revolution of the paper drive, ~360 per ring tooth peak
-PAPER_STUDY_STEP_DEG = 0.25  # the paper's Fig. 6 recomputed: twice as fine, the figures are compared by eye
+PAPER_STUDY_STEP_DEG = 0.25  # Wei 2020, Fig. 6 recomputed: twice as fine, the figures are compared by eye
 MC_STEP_DEG = 1.0  # Monte Carlo, sensitivity, allocation, verify: 2160 points per ring revolution, ~180 per
 # ring tooth space, enough for peak-to-peak within 0.1 % of the 0.5 deg grid (the ~1/n^2 sampling loss)

@@ -1,4 +1,4 @@
-"""A validated drive design: the dimensions of Wei 2020, sect. 2 and 5, and the rules they must meet.
+"""A validated drive design: the dimensions of Wei 2020, sects 2 and 5, and the rules they must meet.
 
 A :class:`Design` is the one place where the dimensions live. Creating one checks every rule
 that a buildable drive must satisfy and raises :class:`~swingdrive.exceptions.DesignError`
@@ -95,7 +95,7 @@ def _named(design, names, unit) -> str:
 
 @dataclass(frozen=True)
 class Design:
-    """Dimensions of a swing-rod movable teeth drive (defaults: the paper's example, Wei 2020 sect. 5).
+    """Dimensions of a swing-rod movable teeth drive (defaults: the paper's example, Wei 2020, sect. 5).
 
     Parameters
     ----------

@@ -136,7 +136,7 @@ def pitch_normal(design, tangent, member: str):
 
 
 def pitch_curve(design, u, member: str):
-    """Pitch curve of a member in its body frame, with its first two derivatives (Wei 2020 sect. 2; MODEL.md sect. 4).
+    """Pitch curve of a member in its body frame, with its first two derivatives (Wei 2020, sect. 2; MODEL.md sect. 4).
 
     ``Q(u) = Rot(-u/Zh) X(u)`` (wave generator, one lobe per 2 pi of ``u``),
     ``P(u) = Rot(-s u/Zk) X(u)`` (ring, one tooth space per 2 pi of ``u``).
@@ -443,8 +443,8 @@ def undercut_limit(design, member: str = "ring", samples: int = CYCLE_SAMPLES) -
     All other dimensions are those of ``design``. The smallest pitch-curve radius of curvature on
     the offset side (:func:`profile_checks`) falls as ``A`` grows (a larger swing sharpens the ring
     tooth tip); the limit is where it equals the roller radius ``r``, found by bracketing on a grid
-    and then bisection (Wei 2020 sect. 5 and MODEL.md sect. 3: the authors choose ``A`` as large
-    as this rule allows). Searched up to the swing rule ``beta0 + 2 A < pi``; returns ``inf`` if
+    and then bisection (MODEL.md sect. 3: Wei 2020, sect. 5 takes ``A = 0.18`` from its ref. [17],
+    the authors' profile-design paper (ICIRA 2019), which chooses ``A`` as large as this rule allows). Searched up to the swing rule ``beta0 + 2 A < pi``; returns ``inf`` if
     the member never undercuts in that range, ``0.0`` if it undercuts for every ``A``.
 
     Parameters

@@ -53,7 +53,7 @@ VARIABLE_UNITS = {"distribution_radius": "mm", "rod_length": "mm", "base_radius"
 PAPER_FACE_WIDTH_MM = 10.0  # the paper gives no face width; 10 mm is the loaded-drive model's default
 
 DEFAULTS = {
-    "ratio": 6.0,  # Wei 2020 sect. 5: Zk = 12, Zh = 2
+    "ratio": 6.0,  # Wei 2020, sect. 5: i = 6 (Zk = 12, Zh = 2)
     "ring_rotation": "same",
     "rated_torque": 20.0,  # [N·m] the paper's rig load (Wei 2020, sect. 6)
     "max_outer_diameter": 140.0,  # [mm] the paper's drive: 128.5 mm with the default ring wall

@@ -4,7 +4,7 @@ What a workshop needs is the curve the tool must follow: the actual profile (the
 roller, MODEL.md sect. 4) of the whole member in its body frame, centred on the axis, in mm. The
 curve is exported as a closed polyline whose vertices lie exactly on the curve and whose chords
 depart from it by at most a user-set tolerance (default 1 um, well inside the 6 um component
-errors that Wei 2020 sect. 5 studies): see :func:`swingdrive.geometry.profile_polyline` for how
+errors that Wei 2020, sect. 5 studies): see :func:`swingdrive.geometry.profile_polyline` for how
 the spacing follows the curvature. Three formats:
 
 - CSV: ``member,x_mm,y_mm``, one vertex per row, the first vertex not repeated;

@@ -19,7 +19,7 @@ normal force ``P`` [N]:
   ``docs/load.md``.
 
 The maximum Hertz pressure and the half-width of the contact band follow Hertz's theory of two
-parallel cylinders (K. L. Johnson, *Contact Mechanics*, 1985, sect. 4.2):
+parallel cylinders (Johnson 1985, sect. 4.2: K. L. Johnson, *Contact Mechanics*):
 ``a = sqrt(4 P R' / (pi b E*))``, ``p0 = 2 P / (pi a b) = sqrt(P E* / (pi b R'))`` with
 ``1/E* = (1 - nu1^2)/E1 + (1 - nu2^2)/E2`` and ``R'`` the relative radius of the roller and the
 profile (:mod:`swingdrive.load.solver`).

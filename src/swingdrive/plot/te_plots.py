@@ -27,7 +27,7 @@ def plot_te(result, ax=None, label=None, unit: str = "deg"):
 
 
 def plot_paper_study(study, path_prefix):
-    """Fig. 6a-g of Wei 2020 recomputed: one PNG per error type (all models overlaid) and a 7-panel overview.
+    """Wei 2020, Fig. 6a-g recomputed: one PNG per error type (all models overlaid) and a 7-panel overview.
 
     Returns the list of files written.
     """
