@@ -101,7 +101,7 @@ def pin_radius(design, beta):
 
 
 def member_rate(design, member: str) -> float:
-    """Body rotation per unit phase: ``1/Zh`` for the wave generator, ``s/Zk`` for the ring."""
+    """Body rotation per unit phase [rad/rad]: ``1/Zh`` for the wave generator, ``s/Zk`` for the ring."""
     if member == "wg":
         return 1.0 / design.waves
     if member == "ring":
@@ -110,7 +110,7 @@ def member_rate(design, member: str) -> float:
 
 
 def relative_tangent(design, u, member: str):
-    """Velocity of the pin relative to a member, per unit phase, in the fixed frame (tooth 0).
+    """Velocity of the pin relative to a member per unit phase ``u`` [rad], in the fixed frame (tooth 0) [mm/rad].
 
     ``dX/du - c J X`` with ``c`` = :func:`member_rate`: the tangent of the member's pitch curve
     rotated into the fixed frame. The contact normal is perpendicular to it.
@@ -279,7 +279,7 @@ def _min_radius(kappa):
 
 
 def profile_checks(design, samples: int = CYCLE_SAMPLES) -> ProfileChecks:
-    """Radii of curvature that decide undercut, sampled over one full tooth cycle."""
+    """Radii of curvature [mm] that decide undercut, sampled at ``samples`` phases over one full tooth cycle."""
     u = np.linspace(0.0, 2.0 * np.pi, samples, endpoint=False)
     ring = _min_radius(outward_curvature(design, u, "ring"))
     wg = _min_radius(-outward_curvature(design, u, "wg"))
@@ -327,7 +327,7 @@ class Clearances:
 
 
 def clearances(design, samples: int = 720) -> Clearances:
-    """Clearances between neighbouring rollers and rods and between a rod and the WG.
+    """Clearances [mm] between neighbouring rollers and rods and between a rod and the WG.
 
     Computed over one full WG revolution divided into ``samples`` steps, for tooth 0 against its
     neighbour 1 (every pair of neighbours sees the same relative motion, shifted in time):

@@ -101,7 +101,10 @@ def lost_motion_sample_datasheet(design, requirement, spec=None) -> np.ndarray:
 
 
 def load_objectives(design, face_width, requirement, objectives, timings: dict) -> dict:
-    """``torque_capacity``, ``rigidity`` and (when asked for or budgeted) ``lost_motion_p99``."""
+    """``torque_capacity`` [N·m], ``rigidity`` [N·m/arcmin] and (asked for or budgeted) ``lost_motion_p99`` [arcmin].
+
+    ``face_width`` is the rollers' contact length [mm]; ``timings`` accumulates seconds per stage.
+    """
     t0 = time.perf_counter()
     spec = load_spec(requirement, face_width)
     ds = _datasheet(design, spec)

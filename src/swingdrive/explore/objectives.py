@@ -271,7 +271,10 @@ def evaluate(params: dict, requirement, objectives, *, timings: dict | None = No
 
 
 def evaluate_design(design, face_width, requirement, objectives) -> Evaluation:
-    """:func:`evaluate` for a validated :class:`Design` (e.g. one read back from a written config)."""
+    """:func:`evaluate` for a validated :class:`Design` (e.g. one read back from a written config).
+
+    ``face_width`` [mm] of the rollers, or ``None`` to leave it out of the parameters.
+    """
     params = design.to_dict()
     if face_width is not None:
         params["face_width"] = face_width

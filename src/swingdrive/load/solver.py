@@ -184,6 +184,20 @@ def contact_compliance(load: LoadSpec, rho):
     Per contact ``c = c_X P^m``: ``linear`` ``c_X = 1/k``, ``m = 1``; ``hertz`` Palmgren's
     ``c_X = 3.84e-5 / b^0.8 (E*_steel/E*_X)^0.9``, ``m = 0.9``. With ``P_H = rho P_K``:
     ``s = c_K + rho c_H = P_K^m (c_K + c_H rho^(1+m))``.
+
+    Parameters
+    ----------
+    load : LoadSpec
+        Contact law, face width ``b`` [mm], materials ([GPa], [-]) or ``contact_stiffness`` ``k`` [N/mm].
+    rho : array_like
+        Force ratio ``P_H / P_K = O2V / O2U`` of each tooth [-].
+
+    Returns
+    -------
+    C : ndarray
+        Compliance of the tooth [mm/N^m] (``linear``: [mm/N]).
+    m : float
+        Force exponent [-]: 1 (``linear``) or 0.9 (``hertz``, Palmgren).
     """
     if load.contact_law == "linear":
         c_k = c_h = 1.0 / load.contact_stiffness
