@@ -71,7 +71,8 @@ def main(argv=None) -> int:
 
     0 on success (or the command's own code, e.g. 1 from ``allocate`` when the budget is not met);
     2 (3 for unusable data files) on a user error, printed as one line on stderr; 2 with no
-    command; 141 when the reader of stdout has gone; 130 on Ctrl-C.
+    command; 141 when the reader of stdout has gone; 130 on Ctrl-C. A misspelt option or a bad
+    option value found while parsing raises ``SystemExit(2)`` (argparse), ``--version`` ``SystemExit(0)``.
     """
     from swingdrive.cli.guard import check_args, option_names
     from swingdrive.io.safe_write import describe_os_error

@@ -74,7 +74,7 @@ def _save(fig, path):
 def cmd_tolerance(args) -> int:
     """``swingdrive tolerance``: Monte Carlo of the TE [arcsec] of drives built to the ``[tolerances]``.
 
-    With ``--loaded`` also lost motion [arcmin], backlash, preload [N]. Exit 0; 2 on bad input.
+    With ``--loaded`` also lost motion and backlash [arcmin], preload [N]. Exit 0; 2 on bad input.
     """
     from swingdrive.analysis.tolerance import monte_carlo
 
