@@ -1,6 +1,7 @@
 """The page's design exploration: a one- or two-parameter sweep of the form's drive, and a small Pareto search.
 
-Added to :func:`swingdrive.web.app.create_app` as a router, like :mod:`swingdrive.web.routes_ui`.
+One of the routers of :func:`swingdrive.web.app.create_app`; request parsing and the answers are
+:mod:`swingdrive.web.common`'s.
 Both endpoints take the form's body (``design``, ``errors``, ``tolerances``, ``load``, ``options``)
 plus an ``explore`` object with the tab's controls; every error is the app's 422
 ``{"field", "message"}`` body naming the control (``explore.p1.n``, ``explore.population``, ...).
@@ -25,7 +26,7 @@ from typing import Any
 from fastapi import APIRouter, Body
 
 from swingdrive.exceptions import ConfigError, shown
-from swingdrive.web.routes_ui import ok
+from swingdrive.web.common import coerce, config_of, ok, user_error
 from swingdrive.web.validate import REQUEST_KEYS
 
 router = APIRouter()
@@ -41,23 +42,17 @@ MAX_OPT_POPULATION = 40
 MAX_OPT_GENERATIONS = 30
 
 
-def _app():
-    from swingdrive.web import app as A
-
-    return A
-
-
 def _explore_of(body) -> dict:
     e = body.get("explore") if isinstance(body, dict) else None
     if e is None:
         return {}
     if not isinstance(e, dict):
         raise ConfigError(f"explore: must be an object of the exploration tab's controls, got {type(e).__name__}")
-    return _app().coerce(e)
+    return coerce(e)
 
 
 def _err(field: str, message: str):
-    return _app().user_error(f"{field}: {message}" if not message.startswith(field) else message, field=field)
+    return user_error(f"{field}: {message}" if not message.startswith(field) else message, field=field)
 
 
 def _int(e, key, default, lo, hi, prefix="explore"):
@@ -92,7 +87,7 @@ def _load_table(body) -> dict:
     t = body.get("load") if isinstance(body, dict) else None
     if not isinstance(t, dict):
         return {}
-    return _app().coerce({k: v for k, v in t.items() if v not in ("", None)})
+    return coerce({k: v for k, v in t.items() if v not in ("", None)})
 
 
 def _parse_sweep(e):
@@ -147,8 +142,7 @@ def explore_sweep(body: Any = Body(None)):
     from swingdrive.explore.requirement import PAPER_FACE_WIDTH_MM
     from swingdrive.explore.sweep import sweep
 
-    a = _app()
-    cfg = a.config_of(body, extra=EXTRA_KEYS)
+    cfg = config_of(body, extra=EXTRA_KEYS)
     try:
         e = _explore_of(body)
         params, metrics = _parse_sweep(e)
@@ -185,8 +179,7 @@ def explore_optimize(body: Any = Body(None)):
     from swingdrive.explore.requirement import paper_requirement
     from swingdrive.explore.search import optimize
 
-    a = _app()
-    a.config_of(body, extra=EXTRA_KEYS)  # the form must be valid like for any request (its design is not used)
+    config_of(body, extra=EXTRA_KEYS)  # the form must be valid like for any request (its design is not used)
     try:
         e = _explore_of(body)
         pop = _int(e, "population", 12, 4, MAX_OPT_POPULATION)
