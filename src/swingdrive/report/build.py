@@ -9,7 +9,8 @@ sensitivity indices when the config has ``[tolerances]``, the comparison with a 
 one is given, and an appendix of the raw quantities (the library's own keys, full precision).
 
 The content is built once as a list of :class:`Section` objects made of plain blocks
-(:class:`Para`, :class:`Table`, :class:`Figure`). The HTML is rendered from a Jinja2 template
+(:class:`Para`, :class:`Table`, :class:`Figure`; the content model is :mod:`swingdrive.report.blocks`,
+which the ``sections_*`` modules import too). The HTML is rendered from a Jinja2 template
 (``templates/report.html.j2``, every figure a PNG ``data:`` URI, the style sheet inline, so the file
 opens anywhere offline); the PDF is laid out by ReportLab (:mod:`swingdrive.report.pdf`): A4 pages,
 headers, footers and page numbers, each figure kept with its caption and each table with its title.
@@ -23,7 +24,7 @@ from __future__ import annotations
 
 import datetime as _dt
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -34,6 +35,18 @@ from swingdrive.exceptions import ConfigError
 from swingdrive.report import data as D
 from swingdrive.report import figures as F
 from swingdrive.report import sections_opt as OPT
+from swingdrive.report.blocks import (
+    STATUS_WORDS,
+    Figure,
+    Para,
+    Requirement,
+    Section,
+    Table,
+    check_value,
+    figure,
+    omitted,
+    pretty,
+)
 from swingdrive.report.meta import ReportMeta, report_meta_from_table
 from swingdrive.report.names import (
     COMBINE_NAMES,
@@ -45,107 +58,6 @@ from swingdrive.report.names import (
     num,
 )
 from swingdrive.resolution import te_arcsec, te_note
-
-STATUS_WORDS = {"pass": "PASS", "warn": "WARN", "fail": "FAIL", "info": "-"}
-
-
-# --- content model ---------------------------------------------------------------------------------
-
-@dataclass
-class Para:
-    """A paragraph of plain text; ``kind`` is ``text``, ``note`` (an omission) or ``warning``."""
-
-    text: str
-    kind: str = "text"
-
-
-@dataclass
-class Table:
-    """A table of text cells with a title above it.
-
-    ``status_col`` is the index of a pass / warn / fail column (coloured); ``widths`` are relative
-    column widths for the PDF; ``wrap`` columns are set as wrapping paragraphs.
-    """
-
-    title: str
-    headers: list
-    rows: list
-    status_col: int | None = None
-    widths: list | None = None
-    mono: bool = False
-
-    def __post_init__(self):
-        self.rows = [[_cell(c) for c in r] for r in self.rows]
-
-
-@dataclass
-class Figure:
-    """A matplotlib figure with its caption (always below it, never on it)."""
-
-    fig: object
-    caption: str
-    number: int = 0
-    _png: bytes | None = None
-
-    @property
-    def png(self) -> bytes:
-        """The figure as PNG, rendered once for the HTML and the PDF (:data:`figures.FIGURE_DPI`)."""
-        if self._png is None:
-            self._png = F.png_bytes(self.fig, F.FIGURE_DPI)
-        return self._png
-
-    @property
-    def data_uri(self) -> str:
-        import base64
-
-        return "data:image/png;base64," + base64.b64encode(self.png).decode("ascii")
-
-
-@dataclass
-class Section:
-    """A part of the report: an anchor id, a title, blocks; ``note`` is set when the section is omitted."""
-
-    id: str
-    title: str
-    blocks: list = field(default_factory=list)
-    note: str | None = None
-    appendix: bool = False
-
-    @property
-    def figures(self) -> list:
-        return [b for b in self.blocks if isinstance(b, Figure)]
-
-
-@dataclass
-class Requirement:
-    """A row of the results summary."""
-
-    requirement: str
-    limit: str
-    value: str
-    status: str  # pass | warn | fail | info
-
-
-def _cell(c) -> str:
-    if isinstance(c, str):
-        return c
-    return num(c)
-
-
-def pretty(text: str) -> str:
-    """Library text (ASCII for terminals) with the symbols a document uses: <= as ≤, mu as μ, beta0 as β0."""
-    for a, b in (("<=", "≤"), (">=", "≥"), ("+-", "±"), ("mu = ", "μ = "), ("beta0", "β0")):
-        text = text.replace(a, b)
-    return text
-
-
-def check_value(c) -> str:
-    """A check's value with its unit; counts as integers."""
-    if c.value is None or not math.isfinite(c.value):
-        return "-"
-    if c.unit == "" and float(c.value).is_integer():
-        return str(int(c.value))
-    return f"{num(c.value)} {c.unit}".strip()
 
 
 @dataclass
@@ -171,10 +83,6 @@ class ReportOptions:
 
 
 # --- sections -------------------------------------------------------------------------------------
-
-
-def _figure(fig, caption) -> Figure:
-    return Figure(fig, caption)
 
 
 def section_design(cfg, req: list) -> Section:
@@ -207,7 +115,7 @@ def section_geometry(cfg, opts: ReportOptions) -> Section:
             f"Rollers in lift drive the ring.")
     fig2 = F.profiles_figure(d)
     cap2 = "Pitch curves (roller centre, dashed) and actual profiles (solid) of the wave generator and the ring, in their body frames."
-    return Section("drawing", "Drawings of the drive and its profiles", [_figure(fig1, cap1), _figure(fig2, cap2)])
+    return Section("drawing", "Drawings of the drive and its profiles", [figure(fig1, cap1), figure(fig2, cap2)])
 
 
 def _te_rows(results: dict, names: dict) -> list:
@@ -244,10 +152,10 @@ def section_te(cfg, errors, from_file: bool, opts: ReportOptions, req: list, met
              f"output without ripple has a large mean and a small peak-to-peak. {te_note()}"),
         Table(f"TE of each error alone and of all together: model {MODEL_NAMES.get(opts.model, opts.model)}, {what}",
               ["error"] + TE_HEADS, rows, widths=[4, 2, 2, 2, 1.4]),
-        _figure(F.te_groups_figure(groups), f"TE of each error alone and of all together against the ring angle, "
+        figure(F.te_groups_figure(groups), f"TE of each error alone and of all together against the ring angle, "
                                             f"model {opts.model}, {what}. Each panel is scaled to its own curve."),
         Table(f"All errors together under the three models, {what}", ["model"] + TE_HEADS, mrows, widths=[4, 2, 2, 2, 1.4]),
-        _figure(F.te_models_figure(models), "All errors together: paper (eqs 25-27 as printed), linear (signed first "
+        figure(F.te_models_figure(models), "All errors together: paper (eqs 25-27 as printed), linear (signed first "
                                             "order) and exact (contact solved by Newton). The axis spans the curves, not 0."),
     ]
     comb = groups["combined"]
@@ -317,7 +225,7 @@ def section_paper(opts: ReportOptions) -> Section:
         what = ("; the dash-dot lines are the paper's stated maximum" if "max_arcsec" in stated else
                 "; triangles mark the local maxima against the paper's 12" if "peaks" in stated else
                 "; dotted lines mark half WG revolutions" if stated.get("half_wg_rev") else "; the paper states no value for it")
-        sec.blocks.append(_figure(fig, f"Wei 2020 Fig. 6{'abcdefg'[k]} recomputed: {GROUP_NAMES[g].lower()}, tooth 0, "
+        sec.blocks.append(figure(fig, f"Wei 2020 Fig. 6{'abcdefg'[k]} recomputed: {GROUP_NAMES[g].lower()}, tooth 0, "
                                        f"TE [arcsec]{what}."))
     return sec
 
@@ -367,10 +275,6 @@ def section_loaded(cfg, errors, opts: ReportOptions, req: list) -> Section | Non
     return OPT.loaded_section(cfg, errors, opts, req)
 
 
-def _omitted(id_, title, note) -> Section:
-    return Section(id_, title, [Para(note, "note")], note=note)
-
-
 def summary_section(req: list, meta: ReportMeta) -> Section:
     req = sorted(req, key=lambda r: r.requirement.startswith("Design: "))  # performance first, then the design rules
     rows = [[r.requirement, r.limit, r.value, STATUS_WORDS[r.status]] for r in req]
@@ -405,7 +309,7 @@ def collect_sections(cfg, recording=None, opts: ReportOptions | None = None) -> 
     if cfg.tolerances:
         sections += OPT.tolerance_sections(cfg, opts, req, meta)
     else:
-        sections.append(_omitted("tolerance", "Tolerance study", "No [tolerances] table in the config: tolerance study and sensitivity omitted."))
+        sections.append(omitted("tolerance", "Tolerance study", "No [tolerances] table in the config: tolerance study and sensitivity omitted."))
     if recording is not None:
         sections.append(OPT.rig_section(cfg, errors, recording, opts, req))
     if opts.front is not None:

@@ -18,6 +18,7 @@ from types import SimpleNamespace
 
 from swingdrive.exceptions import ConfigError
 from swingdrive.report import figures as F
+from swingdrive.report.blocks import Para, Section, Table, figure
 from swingdrive.report.names import num
 
 _HEAD = re.compile(r"^(\w+) \[(.*)\]$")
@@ -87,7 +88,6 @@ def front_section(folder):
     from swingdrive.explore.objectives import OBJECTIVES, evaluate
     from swingdrive.explore.requirement import paper_requirement
     from swingdrive.plot.explore_plots import plot_pareto
-    from swingdrive.report import build as b
 
     front = read_front(folder)
     names = front["objectives"]
@@ -98,13 +98,13 @@ def front_section(folder):
     fig = plot_pareto(result)
     fig.axes[0].set_title(f"Pareto front: {len(front['rows'])} designs ({front['folder'].name}/front.csv)")
     fig = F.adopt(fig, 3.4)
-    sec = b.Section("exploration", "Design exploration (Pareto front)")
-    sec.blocks.append(b.Para(
+    sec = Section("exploration", "Design exploration (Pareto front)")
+    sec.blocks.append(Para(
         f"{len(front['rows'])} non-dominated designs of the front in {front['folder'].name}/ (swingdrive optimize); "
         f"objectives: " + ", ".join(f"{o} [{front['units'][o]}] ({OBJECTIVES[o].sense}imise)" for o in names)
         + ". Every design is a ready-to-use config file in that folder. A margin is the distance to its constraint "
           "(>= 0: met), in the constraint's unit."))
-    sec.blocks.append(b._figure(fig, "Pareto front" + (f": {names[0]} against {names[1]}, colour {names[2]}"
+    sec.blocks.append(figure(fig, "Pareto front" + (f": {names[0]} against {names[1]}, colour {names[2]}"
                                                         if len(names) == 3 else "")
                                 + ". Red star: the paper's drive (Wei 2020) evaluated under the paper's requirement."))
     margins = [m for m in front["rows"][0]["margins"] if m != "ratio"]  # the ratio is an equality (margin 0)
@@ -118,9 +118,9 @@ def front_section(folder):
                      num(v["roller_radius"]), num(v["swing_coefficient"])]
                     + [num(r["objectives"][o]) for o in names]
                     + ([f"{tight.replace('_', ' ')} {num(r['margins'][tight])}"] if tight else ["-"]))
-    sec.blocks.append(b.Table("Designs of the front", heads, rows))
+    sec.blocks.append(Table("Designs of the front", heads, rows))
     p = paper.objectives
-    sec.blocks.append(b.Table("The paper's drive under the paper's requirement", ["objective", "value"],
+    sec.blocks.append(Table("The paper's drive under the paper's requirement", ["objective", "value"],
                               [[f"{o} [{front['units'][o]}]", num(p[o]) if o in p and math.isfinite(p[o]) else "-"]
                                for o in names]))
     return sec

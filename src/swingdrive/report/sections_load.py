@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from swingdrive.exceptions import ConfigError
 from swingdrive.report import figures as F
+from swingdrive.report.blocks import Figure, Para, Requirement, Section, Table
 from swingdrive.report.names import num
 
 
@@ -65,7 +66,6 @@ def _datasheet_table(cfg, spec, errors, model, ds):
 
 def loaded_section(load, cfg, errors, opts, req):
     from swingdrive.checks import design_checks
-    from swingdrive.report.build import Figure, Para, Requirement, Section, Table
 
     uncovered = [c.name for c in design_checks(cfg.design) if c.name.startswith("contact coverage") and c.status == "fail"]
     if uncovered:  # no tooth carries at some angle: the equilibrium does not exist there

@@ -15,6 +15,7 @@ from swingdrive.analysis import tolerance as tol
 from swingdrive.constants import ARCSEC_PER_RAD
 from swingdrive.plot import tolerance_plots as tplot
 from swingdrive.report import figures as F
+from swingdrive.report.blocks import Figure, Para, Requirement, Section, Table, omitted
 from swingdrive.report.names import GROUP_NAMES, num
 from swingdrive.resolution import index, index_note, te_arcsec, te_note
 from swingdrive.rig import analysis as rig
@@ -24,12 +25,6 @@ from swingdrive.rig import plot as rplot
 REPORT_SAMPLES = 20_000  # assemblies in the report's Monte Carlo: the library default (p99 within ~1 %), < 2 s
 SOBOL_BASE_SAMPLES = 1024  # Saltelli base sample of the report's Sobol study: indices settle to ~0.02
 PAPER_RIG_LIMIT_DEG = 0.02  # Wei 2020 sect. 6: theory and test differ by at most 0.02 deg
-
-
-def _b():  # late import: build imports this module
-    from swingdrive.report import build
-
-    return build
 
 
 def _mc_model(opts):
@@ -64,8 +59,7 @@ METRIC_NAMES = {"peak_to_peak": "peak-to-peak", "max_abs": "max |TE|", "rms": "R
 
 def tolerance_section(res, spec, model, combine, req, meta):
     """The Monte-Carlo section from a :class:`~swingdrive.analysis.tolerance.ToleranceResult`."""
-    b = _b()
-    sec = b.Section("tolerance", "Tolerance study (Monte Carlo)")
+    sec = Section("tolerance", "Tolerance study (Monte Carlo)")
     summ = res.summary()
     rows = []
     for name in ("peak_to_peak", "max_abs", "rms", "mean"):
@@ -80,14 +74,14 @@ def tolerance_section(res, spec, model, combine, req, meta):
     spec_rows = [[GROUP_NAMES.get(name, name.replace("_", " ")), e.get("tolerance_mm"), e.get("distribution"), e.get("count")]
                  for name, e in spec.to_dict().get("entries", {}).items()]
     jam = f" {summ['jam_fraction'] * 100:.3g} % of the assemblies jam somewhere (rigid ring)." if "jam_fraction" in summ else ""
-    sec.blocks = [b.Para(f"{res.samples} assemblies, seed {res.seed}, model {model}, combine {combine}: every part made at "
+    sec.blocks = [Para(f"{res.samples} assemblies, seed {res.seed}, model {model}, combine {combine}: every part made at "
                          f"random within its tolerance (swingdrive.analysis.tolerance states how a tolerance is read).{jam} "
                          f"{te_note()}")]
     if spec_rows:
-        sec.blocks.append(b.Table("Toleranced features", ["feature", "tolerance [mm]", "distribution", "features drawn"], spec_rows,
+        sec.blocks.append(Table("Toleranced features", ["feature", "tolerance [mm]", "distribution", "features drawn"], spec_rows,
                                   widths=[4, 2, 2, 2]))
-    sec.blocks += [b.Table("TE over the simulated drives", heads, rows, widths=[3.4, 1.6, 1.6, 1.6, 1.6, 1.6]),
-                   b.Figure(fig, "Distribution (left) and cumulative share (right) of the peak-to-peak TE over the simulated "
+    sec.blocks += [Table("TE over the simulated drives", heads, rows, widths=[3.4, 1.6, 1.6, 1.6, 1.6, 1.6]),
+                   Figure(fig, "Distribution (left) and cumulative share (right) of the peak-to-peak TE over the simulated "
                                  "drives" + ("; the red line is the required limit." if limit is not None else "."))]
     if limit is not None and not res.streamed:  # the yield at the report's limit (a given study may have used another)
         est = res.yield_at(limit / ARCSEC_PER_RAD)
@@ -96,7 +90,7 @@ def tolerance_section(res, spec, model, combine, req, meta):
         y, ci = summ["yield"], summ["yield_ci"]
         target = meta.yield_percent
         status = "info" if target is None else ("pass" if ci[0] * 100 >= target else "warn" if y * 100 >= target else "fail")
-        req.append(b.Requirement(f"Share of toleranced drives with TE peak-to-peak ≤ {limit:g} arcsec",
+        req.append(Requirement(f"Share of toleranced drives with TE peak-to-peak ≤ {limit:g} arcsec",
                                  f"≥ {target:g} %" if target is not None else "no target given ([report].yield_percent)",
                                  f"{num(100 * y)} % (95 % interval {num(100 * ci[0])} - {num(100 * ci[1])} %)", status))
     return sec
@@ -104,25 +98,24 @@ def tolerance_section(res, spec, model, combine, req, meta):
 
 def sensitivity_section(cfg, spec, opts):
     """Sobol indices of the peak-to-peak TE over the toleranced error groups (:mod:`swingdrive.analysis.sensitivity`)."""
-    b = _b()
     title = "Sensitivity (Sobol indices)"
     if len(spec.groups) < 2:
-        return b._omitted("sensitivity", title, f"Sobol indices need at least two toleranced error groups; "
+        return omitted("sensitivity", title, f"Sobol indices need at least two toleranced error groups; "
                                                 f"[tolerances] has {', '.join(spec.groups) or 'none'}: sensitivity omitted.")
     res = sens.sobol_indices(cfg.design, spec, samples=SOBOL_BASE_SAMPLES, seed=opts.seed or 0,
                              model=_mc_model(opts), combine=_mc_combine(opts))
-    sec = b.Section("sensitivity", title)
+    sec = Section("sensitivity", title)
     fig = F.adopt(tplot.plot_sobol(res), 2.9)
     conf = f"{res.confidence:.0%}"
     rows = [[GROUP_NAMES.get(g, g), f"{num(index(s1), 3)} ± {num(index(c1), 2)}", f"{num(index(st), 3)} ± {num(index(ct), 2)}"]
             for g, s1, c1, st, ct in zip(res.groups, res.S1, res.S1_conf, res.ST, res.ST_conf)]
-    sec.blocks = [b.Para(f"Share of the variance of the {res.metric.replace('_', '-')} TE explained by each error group "
+    sec.blocks = [Para(f"Share of the variance of the {res.metric.replace('_', '-')} TE explained by each error group "
                          f"alone (first order S1) and with its interactions (total order ST); {res.samples} base samples, "
                          f"{res.evaluations} evaluations, model {res.model}, {res.combine}; ± is the {conf} interval. "
                          f"{index_note().capitalize()}"),
-                  b.Table("Sobol indices", ["error group", "first order S1", "total order ST"], rows, widths=[4, 2.5, 2.5])]
+                  Table("Sobol indices", ["error group", "first order S1", "total order ST"], rows, widths=[4, 2.5, 2.5])]
     if fig is not None:
-        sec.blocks.append(b.Figure(fig, "Sobol indices per error group with their confidence intervals."))
+        sec.blocks.append(Figure(fig, "Sobol indices per error group with their confidence intervals."))
     return sec
 
 
@@ -133,8 +126,7 @@ def rig_section(cfg, errors, recording, opts, req):
     (:func:`swingdrive.rig.compare.compare_with_model`: zero means, phase aligned by
     cross-correlation) and their figures (:mod:`swingdrive.rig.plot`) are the rig package's.
     """
-    b = _b()
-    sec = b.Section("rig", "Rig comparison")
+    sec = Section("rig", "Rig comparison")
     an = rig.analyze_file(recording, cfg.design)
     d = an.to_dict()
     names = {"samples": ("samples", ""), "duration_s": ("duration", "s"), "input_speed_rpm": ("input speed", "r/min"),
@@ -148,14 +140,14 @@ def rig_section(cfg, errors, recording, opts, req):
     orders = [[o.get("order"), o.get("label", ""), (o.get("amplitude_deg") or float("nan")) * 3600.0]
               for o in d.get("orders", [])][:12]
     repairs = d.get("data", {}).get("repairs", [])
-    sec.blocks = [b.Para(f"Synchronous average of the measured TE over whole output revolutions (swingdrive.rig.analysis), "
+    sec.blocks = [Para(f"Synchronous average of the measured TE over whole output revolutions (swingdrive.rig.analysis), "
                          f"recording {Path(an.source).name}."),
-                  b.Table("Recording", ["quantity", "value"], rows, widths=[4, 3])]
+                  Table("Recording", ["quantity", "value"], rows, widths=[4, 3])]
     if orders:
-        sec.blocks.append(b.Table("Orders of the measured TE", ["order per ring revolution", "label", "amplitude [arcsec]"],
+        sec.blocks.append(Table("Orders of the measured TE", ["order per ring revolution", "label", "amplitude [arcsec]"],
                                   orders, widths=[2, 4, 2]))
-    sec.blocks += [b.Para("data: " + r, "note") for r in repairs]
-    sec.blocks.append(b.Figure(F.adopt(rplot.plot_analysis(an), 6.0), "Measured TE: time trace, synchronous average, order spectrum."))
+    sec.blocks += [Para("data: " + r, "note") for r in repairs]
+    sec.blocks.append(Figure(F.adopt(rplot.plot_analysis(an), 6.0), "Measured TE: time trace, synchronous average, order spectrum."))
     model = opts.model
     combine = "loaded" if opts.combine == "single" else opts.combine
     c = cmp.compare_with_model(an, cfg.design, errors, model=model, combine=combine)
@@ -171,13 +163,13 @@ def rig_section(cfg, errors, recording, opts, req):
         return v if isinstance(v, str) else num(v * 3600.0 if k in te_deg and v is not None else v)
 
     crow = [[n, f"{cval(k)} {u}".strip()] for k, (n, u) in cnames.items() if k in cd]
-    sec.blocks.append(b.Table("Measured against the model", ["quantity", "value"], crow, widths=[4, 3]))
-    sec.blocks.append(b.Figure(F.adopt(rplot.plot_comparison(c)),
+    sec.blocks.append(Table("Measured against the model", ["quantity", "value"], crow, widths=[4, 3]))
+    sec.blocks.append(Figure(F.adopt(rplot.plot_comparison(c)),
                                "Measured and model TE (zero mean, model shifted to the best phase), and their difference."))
     if "max_diff_arcsec" in cd:
         diff = cd["max_diff_arcsec"]
         lim = cd.get("paper_max_diff_deg", PAPER_RIG_LIMIT_DEG) * 3600.0
-        req.append(b.Requirement("Rig: largest difference between measured and model TE (Wei 2020 sect. 6 criterion)",
+        req.append(Requirement("Rig: largest difference between measured and model TE (Wei 2020 sect. 6 criterion)",
                                  f"≤ {lim:g} arcsec (= {lim / 3600:g}°)", f"{num(diff)} arcsec", "pass" if diff <= lim else "fail"))
     return sec
 
