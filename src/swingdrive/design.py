@@ -4,7 +4,9 @@ A :class:`Design` is the one place where the dimensions live. Creating one check
 that a buildable drive must satisfy and raises :class:`~swingdrive.exceptions.DesignError`
 naming the parameter, its value and the rule. Undercut of a profile is not an error here: it is
 reported by :func:`swingdrive.geometry.profile_checks` (a field and a warning), and becomes an
-error only when the user asks for ``--strict``. The design rules (coverage, pressure angles,
+error only when the user asks for ``--strict``. The clearance rules (rollers and rods clear each
+other and the wave generator over the cycle) are checked here too (:func:`check_clearances`) on the
+clearances :mod:`swingdrive.geometry` computes; geometry never imports this module. The design rules (coverage, pressure angles,
 undercut margins) as pass / warn / fail checks are in :mod:`swingdrive.checks`.
 
 Tooth counts (MODEL.md sect. 1): ``Zb = Zk - Zh`` movable teeth with the ring turning the same way
@@ -21,6 +23,7 @@ from dataclasses import asdict, dataclass, fields
 import numpy as np
 
 from swingdrive.exceptions import DesignError, shown
+from swingdrive.geometry import clearances
 from swingdrive.motion import MOTION_LAWS
 from swingdrive.validation import is_integer, is_real
 
@@ -91,6 +94,44 @@ def _named(design, names, unit) -> str:
         return f"{n}={v:g}{' ' + unit if unit and not isinstance(v, int) else ''}"
 
     return ", ".join(one(n) for n in names)
+
+
+def check_clearances(design, samples: int = 720) -> None:
+    """Raise :class:`DesignError` if neighbouring rollers or rods collide, or a rod cuts the WG.
+
+    The clearances are those of :func:`swingdrive.geometry.clearances` over one WG revolution in
+    ``samples`` steps [-]; each must be positive [mm]. The message names the parameters the rule
+    involves, the one the user most likely changed first (:func:`_culprits`).
+    """
+    c = clearances(design, samples)
+    r = design.roller_radius
+    rc, zh, zb = design.distribution_radius, design.waves, design.movable_teeth
+    if c.roller_gap_mm <= 0.0:
+        names = _culprits(design, ("ring_teeth", "waves", "distribution_radius", "roller_radius"),
+                          lambda d: 2.0 * d.distribution_radius * math.sin(math.pi / max(d.movable_teeth, 1))
+                          > 2.0 * d.roller_radius)  # order only: pivot spacing against a roller diameter
+        raise DesignError(
+            f"{_named(design, names, 'mm')}: neighbouring rollers collide, their centres come within "
+            f"{c.roller_gap_mm + 2.0 * r:.3f} mm < 2 roller_radius = {2 * r:g} mm (fewer movable_teeth = ring_teeth - waves "
+            f"= {zb}, a larger distribution_radius or a smaller roller_radius)"
+        )
+    if c.roller_rod_mm <= 0.0:
+        raise DesignError(
+            f"roller_radius={r:g} mm, ring_teeth={design.ring_teeth}, waves={zh}, distribution_radius={rc:g} mm: "
+            f"a roller hits the neighbouring swing rod, clearance {c.roller_rod_mm:.3f} mm <= 0 (fewer movable_teeth "
+            f"= {zb}, a larger distribution_radius or a smaller roller_radius)"
+        )
+    if c.rods_cross:
+        raise DesignError(
+            f"rod_length={design.rod_length:g} mm: neighbouring swing rods cross during the cycle "
+            f"(fewer movable_teeth, a shorter rod or a smaller swing_coefficient)"
+        )
+    if c.rod_wg_mm <= 0.0:
+        raise DesignError(
+            f"rod_length={design.rod_length:g} mm: the swing rod cuts into the wave generator "
+            f"(penetration {-c.rod_wg_mm:.3f} mm); lengthen rod_length or reduce base_radius"
+        )
+
 
 
 @dataclass(frozen=True)
@@ -168,8 +209,6 @@ class Design:
                 f"beta0 + 2A = {math.degrees(beta_max):.2f} deg >= 180 deg"
             )
         # Geometric rules over the whole cycle (collisions, rods clear the WG).
-        from swingdrive.geometry import check_clearances
-
         check_clearances(self)
 
     # --- derived quantities -------------------------------------------------------------

@@ -377,43 +377,6 @@ def _rod_wg_clearance(design, phi, o1, o2) -> float:
     return float((np.linalg.norm(body, axis=-1) - rad_wg).min())
 
 
-def check_clearances(design, samples: int = 720) -> None:
-    """Raise :class:`DesignError` if neighbouring rollers or rods collide, or a rod cuts the WG.
-
-    The clearances are those of :func:`clearances`; each must be positive.
-    """
-    c = clearances(design, samples)
-    r = design.roller_radius
-    rc, zh, zb = design.distribution_radius, design.waves, design.movable_teeth
-    if c.roller_gap_mm <= 0.0:
-        from swingdrive.design import _culprits, _named
-
-        names = _culprits(design, ("ring_teeth", "waves", "distribution_radius", "roller_radius"),
-                          lambda d: 2.0 * d.distribution_radius * math.sin(math.pi / max(d.movable_teeth, 1))
-                          > 2.0 * d.roller_radius)  # order only: pivot spacing against a roller diameter
-        raise DesignError(
-            f"{_named(design, names, 'mm')}: neighbouring rollers collide, their centres come within "
-            f"{c.roller_gap_mm + 2.0 * r:.3f} mm < 2 roller_radius = {2 * r:g} mm (fewer movable_teeth = ring_teeth - waves "
-            f"= {zb}, a larger distribution_radius or a smaller roller_radius)"
-        )
-    if c.roller_rod_mm <= 0.0:
-        raise DesignError(
-            f"roller_radius={r:g} mm, ring_teeth={design.ring_teeth}, waves={zh}, distribution_radius={rc:g} mm: "
-            f"a roller hits the neighbouring swing rod, clearance {c.roller_rod_mm:.3f} mm <= 0 (fewer movable_teeth "
-            f"= {zb}, a larger distribution_radius or a smaller roller_radius)"
-        )
-    if c.rods_cross:
-        raise DesignError(
-            f"rod_length={design.rod_length:g} mm: neighbouring swing rods cross during the cycle "
-            f"(fewer movable_teeth, a shorter rod or a smaller swing_coefficient)"
-        )
-    if c.rod_wg_mm <= 0.0:
-        raise DesignError(
-            f"rod_length={design.rod_length:g} mm: the swing rod cuts into the wave generator "
-            f"(penetration {-c.rod_wg_mm:.3f} mm); lengthen rod_length or reduce base_radius"
-        )
-
-
 # --- undercut limit of the swing coefficient ----------------------------------------------------
 
 

@@ -23,7 +23,7 @@ designer adds before accepting a drive:
 - ``transmission_angle`` [deg]: :func:`min_transmission_angle` minus the required angle.
 
 The clearance margins are computed on the same grids and with the same geometry helpers as
-:func:`swingdrive.geometry.check_clearances`, so a margin is positive exactly where that check
+:func:`swingdrive.design.check_clearances`, so a margin is positive exactly where that check
 passes (up to the float comparison at zero). The search still builds every accepted candidate with
 ``Design(...)``: a candidate counts as feasible only if that succeeds.
 """
@@ -47,7 +47,7 @@ from swingdrive.kinematics import is_lift, mesh_state
 
 TRANSMISSION_SAMPLES = 181  # WG angles over one mesh period 2 pi / Zb: a 0.2 deg step of WG angle on the
 # paper drive; the worst-case transmission angle then moves by < 0.05 deg when the grid is doubled
-CLEARANCE_SAMPLES = 720  # as geometry.check_clearances: one WG revolution in 0.5 deg steps
+CLEARANCE_SAMPLES = 720  # as design.check_clearances: one WG revolution in 0.5 deg steps
 CROSSED_RODS_MM = -1.0  # margin given to rods that cross (the distance is 0 there and says nothing)
 RULE_UNITS = {
     "fit_inner": "mm", "fit_outer": "mm", "swing": "deg", "roller_gap": "mm", "rod_roller": "mm",
@@ -105,7 +105,7 @@ def geometric_margins(params: dict) -> dict:
 
 
 def clearance_margins(design, samples: int = CLEARANCE_SAMPLES) -> dict:
-    """The clearances of :func:`swingdrive.geometry.check_clearances` as margins [mm].
+    """The clearances of :func:`swingdrive.design.check_clearances` as margins [mm].
 
     Same grids and helpers as that check: tooth 0 against its neighbour over one WG revolution,
     the rod against the WG profile sampled at :data:`~swingdrive.geometry.CYCLE_SAMPLES` per lobe.
