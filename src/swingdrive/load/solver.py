@@ -59,7 +59,7 @@ from swingdrive.load.spec import (
 )
 
 RAD_PER_ARCMIN = np.pi / 10800.0
-from swingdrive.constants import RAD_PER_ARCSEC  # noqa: E402
+from swingdrive.constants import MODELS, RAD_PER_ARCSEC  # noqa: E402
 
 MAX_ITER = 200  # safeguarded Newton: ~6-10 iterations in practice, bisection fallback bounds the rest
 TOL_REL = 1e-13  # relative torque residual at which a point counts as solved (round-off ~1e-15)
@@ -202,7 +202,7 @@ def tooth_set(design, load: LoadSpec, wg_angle, errors=None, model: str = "exact
     tooth's kinematic TE from ``model`` (``"exact"``, ``"linear"`` or ``"paper"``); where that
     model masks a tooth the gap comes from :func:`linear_gap`.
     """
-    from swingdrive.te.api import MODELS, per_tooth_te
+    from swingdrive.te.per_tooth import per_tooth_te
 
     if model not in MODELS:
         raise ConfigError(f"model={model!r}: choose one of {', '.join(MODELS)}")
@@ -219,7 +219,7 @@ def tooth_set(design, load: LoadSpec, wg_angle, errors=None, model: str = "exact
 def tooth_set_from_te(design, load: LoadSpec, state, per_tooth=None, valid=None, errors=None) -> ToothSet:
     """:class:`ToothSet` from an ideal mesh state of all teeth and per-tooth kinematic TE [rad].
 
-    ``per_tooth`` and ``valid`` as :func:`swingdrive.te.api.per_tooth_te` returns them (``None``:
+    ``per_tooth`` and ``valid`` as :func:`swingdrive.te.per_tooth.per_tooth_te` returns them (``None``:
     the error-free drive); where ``valid`` is False the gap comes from :func:`linear_gap`.
     """
     arm = design.direction * state.OT
@@ -266,7 +266,7 @@ def linearised_loaded_te(design, errors, wg_angle, model: str = "linear", load: 
     -------
     te : ndarray (n_phi,) [rad]; valid : ndarray of bool (some tooth carries)
     """
-    from swingdrive.te.api import per_tooth_te
+    from swingdrive.te.per_tooth import per_tooth_te
 
     load = LoadSpec() if load is None else load
     phi = np.atleast_1d(np.asarray(wg_angle, dtype=float))

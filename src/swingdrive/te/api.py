@@ -17,6 +17,7 @@ from swingdrive.exceptions import ConfigError
 from swingdrive.te.combine import combine_teeth
 from swingdrive.te.errors import ErrorSet, parameter_groups, parameter_names
 from swingdrive.te.first_order import first_order_coefficients
+from swingdrive.te.per_tooth import per_tooth_te
 from swingdrive.validation import check_choice, is_integer
 
 DEFAULT_STEP_DEG = TE_STEP_DEG  # WG step [deg]: 4320 points per ring revolution of the paper drive, which
@@ -125,16 +126,6 @@ def _teeth_for(design, combine, tooth):
     return np.arange(design.movable_teeth)
 
 
-def per_tooth_te(design, errors: ErrorSet, wg_angle, teeth, model: str):
-    """Per-tooth TE [rad] ``(n_phi, n_teeth)``, its validity mask and the ideal mesh state."""
-    if model == "exact":
-        from swingdrive.te.exact import exact_per_tooth
-
-        return exact_per_tooth(design, errors, wg_angle, teeth)
-    coeffs = first_order_coefficients(design, wg_angle, teeth, model)
-    return coeffs.evaluate(errors), coeffs.valid, coeffs.state
-
-
 def transmission_error(design, errors: ErrorSet | None = None, wg_angle=None, *, model: str = "linear",
                        combine: str = "loaded", tooth: int = 0, step_deg: float = DEFAULT_STEP_DEG,
                        load=None) -> TEResult:
@@ -171,8 +162,8 @@ def transmission_error(design, errors: ErrorSet | None = None, wg_angle=None, *,
     pt, pv, state = per_tooth_te(design, errors, phi, teeth, model)
     info = {}
     if combine == "loaded":
-        from swingdrive.load import LoadSpec
         from swingdrive.load.solver import solve_tooth_set, tooth_set_from_te
+        from swingdrive.load.spec import LoadSpec
 
         load = LoadSpec() if load is None else load
         sol = solve_tooth_set(tooth_set_from_te(design, load, state, pt, pv, errors), load, [load.torque])
@@ -232,8 +223,8 @@ def influence_matrix(design, wg_angle=None, *, model: str = "linear", combine: s
         coeffs, valid = per[:, 0, :], c.valid[:, 0]
         offset, torque = None, None
     else:
-        from swingdrive.load import LoadSpec
         from swingdrive.load.solver import tangent_weights, tooth_set_from_te
+        from swingdrive.load.spec import LoadSpec
 
         load = LoadSpec() if load is None else load
         torque = float(load.torque)
