@@ -278,6 +278,154 @@ def infeasibility_message(archive: list, req: Requirement) -> str:
             + "; ".join(_describe(k, req, best.get(k, -math.inf)) for k in never))
 
 
+def _checked_objectives(objectives, generations, population, seed, max_designs) -> tuple:
+    """The objectives of :func:`optimize` (default :func:`~swingdrive.explore.objectives.default_objectives`),
+    after checking the search's integer arguments (a ConfigError naming the one that breaks its rule)."""
+    from swingdrive.explore.objectives import default_objectives, parse_objectives
+
+    objectives = default_objectives() if objectives is None else parse_objectives(objectives, "objectives", minimum=2)
+    for name, value, lo in (("generations", generations, 1), ("population", population, 4), ("max_designs", max_designs, 1)):
+        if isinstance(value, bool) or not isinstance(value, int) or value < lo:
+            raise ConfigError(f"{name}={value!r}: must be an integer >= {lo}")
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ConfigError(f"seed={seed!r}: must be a non-negative integer")
+    return objectives
+
+
+class _Archive:
+    """Every candidate evaluated, by its parameters, in evaluation order; each is evaluated once.
+
+    With a Dask ``client`` a batch is evaluated on the cluster (results gathered in submission
+    order, so the numbers are those of an in-process run); else in this process, with the
+    objectives' timings [s] collected in :attr:`timings`.
+    """
+
+    def __init__(self, requirement: Requirement, objectives, client=None):
+        self.requirement, self.objectives, self.client = requirement, objectives, client
+        self.by_key: dict = {}
+        self.order: list = []
+        self.timings: dict = {}
+
+    def run_batch(self, param_list) -> list:
+        """The evaluations of ``param_list`` (candidate parameter dicts), evaluating only the new ones."""
+        todo = [p for p in param_list if _key(p) not in self.by_key]
+        todo = list({_key(p): p for p in todo}.values())
+        if self.client is not None and todo:
+            futures = self.client.map(evaluate, todo, requirement=self.requirement, objectives=self.objectives,
+                                      skip_infeasible=True, pure=False)
+            results = self.client.gather(futures)
+        else:
+            results = [evaluate(p, self.requirement, self.objectives, timings=self.timings, skip_infeasible=True)
+                       for p in todo]
+        for p, ev in zip(todo, results):
+            self.by_key[_key(p)] = ev
+            self.order.append(_key(p))
+        return [self.by_key[_key(p)] for p in param_list]
+
+    def get(self, params: dict):
+        """The evaluation of ``params``, ``None`` if never evaluated."""
+        return self.by_key.get(_key(params))
+
+    def evaluations(self) -> list:
+        """Every evaluation, in the order the candidates were first evaluated."""
+        return [self.by_key[k] for k in self.order]
+
+
+def _run_nsga2(space: Space, archive: _Archive, cnames, signs, scales, *, generations: int, population: int,
+               seed: int, progress: bool) -> list:
+    """NSGA-II over ``space`` (pymoo), every candidate evaluated through ``archive``.
+
+    The initial population holds the requirement's reference (:func:`initial_population`);
+    objectives are minimised (``signs`` turns a maximised one round), constraints are the negated
+    margins divided by their ``scales``. Returns the history: per generation, the number of
+    feasible designs evaluated so far.
+    """
+    from pymoo.algorithms.moo.nsga2 import NSGA2
+    from pymoo.core.callback import Callback
+    from pymoo.core.problem import Problem
+    from pymoo.core.repair import Repair
+    from pymoo.operators.crossover.sbx import SBX
+    from pymoo.operators.mutation.pm import PM
+    from pymoo.optimize import minimize
+    from tqdm import tqdm
+
+    objectives = archive.objectives
+
+    class _Problem(Problem):
+        def __init__(self):
+            super().__init__(n_var=len(space.names), n_obj=len(objectives), n_ieq_constr=len(cnames),
+                             xl=space.lower, xu=space.upper)
+
+        def _evaluate(self, X, out, *args, **kwargs):
+            evs = archive.run_batch([space.decode(x) for x in X])
+            F = np.zeros((len(evs), len(objectives)))
+            G = np.zeros((len(evs), len(cnames)))
+            for i, ev in enumerate(evs):
+                if ev.objectives:
+                    F[i] = signs * np.array([ev.objectives[n] for n in objectives])
+                G[i] = [-ev.margins.get(c, 0.0) for c in cnames]
+            out["F"], out["G"] = F, np.nan_to_num(G / scales, nan=1e6, posinf=1e6, neginf=-1e6)
+
+    class _Round(Repair):
+        def _do(self, problem, X, **kwargs):
+            return space.repair(X)
+
+    history = []
+
+    class _Progress(Callback):
+        def __init__(self, bar):
+            super().__init__()
+            self.bar = bar
+
+        def notify(self, algorithm):
+            feas = [ev for ev in archive.evaluations() if ev.feasible]
+            history.append(len(feas))
+            self.bar.update(1)
+            self.bar.set_postfix(evaluated=len(archive.by_key), feasible=len(feas))
+
+    X0 = initial_population(space, population, seed, dict(space.requirement.reference))
+    algorithm = NSGA2(pop_size=population, sampling=X0, crossover=SBX(prob=0.9, eta=15), mutation=PM(eta=20),
+                      repair=_Round(), eliminate_duplicates=True)
+    with tqdm(total=generations, disable=not progress, file=sys.stderr, unit="gen", desc="optimize",
+              leave=False) as bar:
+        minimize(_Problem(), algorithm, ("n_gen", generations), seed=seed, callback=_Progress(bar), verbose=False)
+    return history
+
+
+def _front(feasible: list, objectives, signs, ref_ev, max_designs: int) -> tuple[list, int]:
+    """The non-dominated designs among ``feasible`` (one per objective vector), thinned to ``max_designs``
+    (keeping a design that weakly dominates the reference ``ref_ev``), by the first objective; and the
+    front's size before thinning."""
+    F = np.array([signs * np.array([ev.objectives[n] for n in objectives]) for ev in feasible])
+    front = non_dominated(F)
+    _, first = np.unique(F[front], axis=0, return_index=True)  # equal objective vectors: keep one design
+    front = front[np.sort(first)]
+    must = []
+    if ref_ev is not None and ref_ev.feasible:
+        fr = signs * np.array([ref_ev.objectives[n] for n in objectives])
+        dom = [j for j, i in enumerate(front) if dominates_weakly(F[i], fr)]
+        must = dom[:1]
+    keep = front[thin_front(F[front], max_designs, must)]
+    designs = sorted((feasible[i] for i in keep), key=lambda e: signs[0] * e.objectives[objectives[0]])
+    return designs, len(front)
+
+
+def _search_info(requirement: Requirement, objectives, space: Space, cnames, feasible: list, ref_ev, *,
+                 seed: int, generations: int, population: int, seconds: float, timings: dict) -> dict:
+    """:attr:`OptimizeResult.info`: the search's settings, its time [s], the feasible objective vectors, the limits."""
+    return {"seed": seed, "generations": generations, "population": population,
+            "seconds": seconds, "timings_s": timings, "variables": list(space.names),
+            "constraints": list(cnames), "reference_seeded": ref_ev is not None,
+            "feasible_objectives": [[ev.objectives[n] for n in objectives] for ev in feasible],
+            "limits": {k: v for k, v in (("outer_diameter", requirement.max_outer_diameter),
+                                         ("min_transmission_angle", requirement.min_transmission_angle),
+                                         ("undercut_margin", requirement.min_undercut_margin),
+                                         ("torque_capacity", requirement.rated_torque),
+                                         ("te_p99", requirement.te_budget_arcsec),
+                                         ("lost_motion_p99", requirement.lost_motion_budget_arcmin))
+                       if v is not None and k in objectives}}
+
+
 def optimize(requirement: Requirement, objectives=None, *, generations: int = DEFAULT_GENERATIONS,
              population: int = DEFAULT_POPULATION, seed: int = 1, scheduler=None, progress: bool = False,
              max_designs: int = DEFAULT_MAX_DESIGNS) -> OptimizeResult:
@@ -308,24 +456,9 @@ def optimize(requirement: Requirement, objectives=None, *, generations: int = DE
     """
     import time
 
-    from pymoo.algorithms.moo.nsga2 import NSGA2
-    from pymoo.core.callback import Callback
-    from pymoo.core.problem import Problem
-    from pymoo.core.repair import Repair
-    from pymoo.operators.crossover.sbx import SBX
-    from pymoo.operators.mutation.pm import PM
-    from pymoo.optimize import minimize
-    from tqdm import tqdm
-
     from swingdrive.design import Design
-    from swingdrive.explore.objectives import default_objectives, parse_objectives
 
-    objectives = default_objectives() if objectives is None else parse_objectives(objectives, "objectives", minimum=2)
-    for name, value, lo in (("generations", generations, 1), ("population", population, 4), ("max_designs", max_designs, 1)):
-        if isinstance(value, bool) or not isinstance(value, int) or value < lo:
-            raise ConfigError(f"{name}={value!r}: must be an integer >= {lo}")
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise ConfigError(f"seed={seed!r}: must be a non-negative integer")
+    objectives = _checked_objectives(objectives, generations, population, seed, max_designs)
     space = Space.of(requirement, objectives)
     if not space.names:
         raise ConfigError("[bounds]: every variable is fixed (lo == hi) and one tooth pair and motion law allowed; "
@@ -333,9 +466,6 @@ def optimize(requirement: Requirement, objectives=None, *, generations: int = DE
     cnames = constraint_names(requirement, objectives)
     signs = _signs(objectives)
     scales = np.array([MARGIN_SCALES.get(c, 1.0) for c in cnames])
-    archive: dict = {}
-    order: list = []
-    timings: dict = {}
     t_start = time.perf_counter()
 
     client, own = (None, False)
@@ -343,97 +473,28 @@ def optimize(requirement: Requirement, objectives=None, *, generations: int = DE
         from swingdrive.analysis.distributed import _client_for
 
         client, own = _client_for(scheduler)
-
-    def run_batch(param_list):
-        todo = [p for p in param_list if _key(p) not in archive]
-        todo = list({_key(p): p for p in todo}.values())
-        if client is not None and todo:
-            futures = client.map(evaluate, todo, requirement=requirement, objectives=objectives, skip_infeasible=True,
-                                 pure=False)
-            results = client.gather(futures)
-        else:
-            results = [evaluate(p, requirement, objectives, timings=timings, skip_infeasible=True) for p in todo]
-        for p, ev in zip(todo, results):
-            archive[_key(p)] = ev
-            order.append(_key(p))
-        return [archive[_key(p)] for p in param_list]
-
-    class _Problem(Problem):
-        def __init__(self):
-            super().__init__(n_var=len(space.names), n_obj=len(objectives), n_ieq_constr=len(cnames),
-                             xl=space.lower, xu=space.upper)
-
-        def _evaluate(self, X, out, *args, **kwargs):
-            evs = run_batch([space.decode(x) for x in X])
-            F = np.zeros((len(evs), len(objectives)))
-            G = np.zeros((len(evs), len(cnames)))
-            for i, ev in enumerate(evs):
-                if ev.objectives:
-                    F[i] = signs * np.array([ev.objectives[n] for n in objectives])
-                G[i] = [-ev.margins.get(c, 0.0) for c in cnames]
-            out["F"], out["G"] = F, np.nan_to_num(G / scales, nan=1e6, posinf=1e6, neginf=-1e6)
-
-    class _Round(Repair):
-        def _do(self, problem, X, **kwargs):
-            return space.repair(X)
-
-    history = []
-
-    class _Progress(Callback):
-        def __init__(self, bar):
-            super().__init__()
-            self.bar = bar
-
-        def notify(self, algorithm):
-            feas = [archive[k] for k in order if archive[k].feasible]
-            history.append(len(feas))
-            self.bar.update(1)
-            self.bar.set_postfix(evaluated=len(archive), feasible=len(feas))
-
-    reference = dict(requirement.reference)
-    X0 = initial_population(space, population, seed, reference)
-    algorithm = NSGA2(pop_size=population, sampling=X0, crossover=SBX(prob=0.9, eta=15), mutation=PM(eta=20),
-                      repair=_Round(), eliminate_duplicates=True)
+    archive = _Archive(requirement, objectives, client)
     try:
-        with tqdm(total=generations, disable=not progress, file=sys.stderr, unit="gen", desc="optimize",
-                  leave=False) as bar:
-            minimize(_Problem(), algorithm, ("n_gen", generations), seed=seed, callback=_Progress(bar), verbose=False)
+        history = _run_nsga2(space, archive, cnames, signs, scales, generations=generations, population=population,
+                             seed=seed, progress=progress)
     finally:
         if own:
             client.close()
-    evs = [archive[k] for k in order]
+    evs = archive.evaluations()
     feasible = [ev for ev in evs if ev.feasible]
-    ref_ev = archive.get(_key(space.decode(space.encode(reference)))) if space.encode(reference) is not None else None
+    reference = dict(requirement.reference)
+    ref_ev = archive.get(space.decode(space.encode(reference))) if space.encode(reference) is not None else None
     paper_params = dict(Design().to_dict(), face_width=requirement.reference.get("face_width"))
-    paper_ev = archive.get(_key(paper_params))
+    paper_ev = archive.get(paper_params)
     if paper_ev is None or not paper_ev.objectives:  # not evaluated, or skipped as infeasible: evaluate in full
         paper_ev = evaluate(paper_params, requirement, objectives)
     if not feasible:
         raise InfeasibleRequirement(infeasibility_message(evs, requirement))
-    F = np.array([signs * np.array([ev.objectives[n] for n in objectives]) for ev in feasible])
-    front = non_dominated(F)
-    _, first = np.unique(F[front], axis=0, return_index=True)  # equal objective vectors: keep one design
-    front = front[np.sort(first)]
-    must = []
-    if ref_ev is not None and ref_ev.feasible:
-        fr = signs * np.array([ref_ev.objectives[n] for n in objectives])
-        dom = [j for j, i in enumerate(front) if dominates_weakly(F[i], fr)]
-        must = dom[:1]
-    keep = front[thin_front(F[front], max_designs, must)]
-    designs = sorted((feasible[i] for i in keep), key=lambda e: signs[0] * e.objectives[objectives[0]])
-    info = {"seed": seed, "generations": generations, "population": population,
-            "seconds": time.perf_counter() - t_start, "timings_s": timings, "variables": list(space.names),
-            "constraints": list(cnames), "reference_seeded": ref_ev is not None,
-            "feasible_objectives": [[ev.objectives[n] for n in objectives] for ev in feasible],
-            "limits": {k: v for k, v in (("outer_diameter", requirement.max_outer_diameter),
-                                         ("min_transmission_angle", requirement.min_transmission_angle),
-                                         ("undercut_margin", requirement.min_undercut_margin),
-                                         ("torque_capacity", requirement.rated_torque),
-                                         ("te_p99", requirement.te_budget_arcsec),
-                                         ("lost_motion_p99", requirement.lost_motion_budget_arcmin))
-                       if v is not None and k in objectives}}
+    designs, front_size = _front(feasible, objectives, signs, ref_ev, max_designs)
+    info = _search_info(requirement, objectives, space, cnames, feasible, ref_ev, seed=seed, generations=generations,
+                        population=population, seconds=time.perf_counter() - t_start, timings=archive.timings)
     return OptimizeResult(tuple(objectives), {n: OBJECTIVES[n].sense for n in objectives}, designs, paper_ev, ref_ev,
-                          len(evs), len(feasible), len(front), info, history)
+                          len(evs), len(feasible), front_size, info, history)
 
 
 def _key(params: dict) -> tuple:
