@@ -6,8 +6,7 @@ import distributed
 import numpy as np
 import pytest
 
-from swingdrive.analysis.distributed import monte_carlo_sweep
-from swingdrive.analysis.tolerance import monte_carlo
+from swingdrive.analysis.tolerance import monte_carlo, monte_carlo_sweep
 from swingdrive.design import Design
 from swingdrive.exceptions import ConfigError
 

@@ -10,6 +10,7 @@ import pytest
 from scipy import stats
 
 from swingdrive.analysis import tolerance as T
+from swingdrive.analysis import tolerance_stream
 from swingdrive.analysis.tolerance import (
     BLOCK,
     ToleranceSpec,
@@ -356,7 +357,7 @@ def test_streamed_summary_is_identical_across_chunkings_and_threads(monkeypatch)
 
 def test_streamed_percentile_beyond_the_pilot_range_takes_an_exact_second_pass(monkeypatch):
     # HIST_PAD = -0.45: bins over the middle 10 % of the pilot's range only, so p95 and p99 overflow
-    monkeypatch.setattr(T, "HIST_PAD", -0.45)
+    monkeypatch.setattr(tolerance_stream, "HIST_PAD", -0.45)  # read where the histogram range is set
     seen = []
     kw = dict(samples=6000, seed=2, step_deg=4.0)
     res = monte_carlo(D, None, store_limit=100, callback=lambda d, t: seen.append((d, t)), **kw)

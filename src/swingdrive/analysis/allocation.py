@@ -68,17 +68,17 @@ from swingdrive.analysis.tolerance import (
     DEFAULT_STEP_DEG,
     MC_COMBINES,
     ToleranceSpec,
-    _check_samples,
-    _check_seed,
-    _choice,
-    _wilson,
     draw_assemblies,
     linear_te,
     monte_carlo,
     tolerance_spec_of,
 )
+from swingdrive.analysis.tolerance_stats import check_samples as _check_samples
+from swingdrive.analysis.tolerance_stats import check_seed as _check_seed
+from swingdrive.analysis.tolerance_stats import wilson_interval as _wilson
 from swingdrive.constants import FIRST_ORDER_MODELS
 from swingdrive.exceptions import ConfigError
+from swingdrive.validation import check_choice as _choice
 from swingdrive.validation import is_real, require_number
 
 DEFAULT_BOUNDS_FACTOR = 10.0  # a tolerance may move a decade either way from the drawing's value

@@ -2,7 +2,7 @@
 
 The Monte Carlo of :mod:`swingdrive.analysis.tolerance` is a list of independent chunks, each a
 range of assemblies whose random draws depend only on the seed and the assembly index (one PCG64
-stream per block of :data:`~swingdrive.analysis.tolerance.BLOCK` assemblies). A chunk computed
+stream per block of :data:`~swingdrive.analysis.tolerance_spec.BLOCK` assemblies). A chunk computed
 in this process, on a thread of a local cluster or on a remote worker is therefore the same
 numbers, and the results are gathered back in chunk order. That is the contract the tests check:
 a ``LocalCluster`` gives exactly the in-process result for the same seed.
@@ -18,6 +18,11 @@ is possible the chunks run one after another. The numbers are the same either wa
 are scattered once to every worker and the chunks are submitted as tasks. Either way only a few
 chunks per worker are in flight at a time, so a run of any size holds a bounded number of chunk
 results, and a progress callback that raises stops it within about one chunk.
+
+This module knows the chunk function only as a callable ``chunk(evaluator, spec, seed, start, stop)``
+(default :func:`~swingdrive.analysis.tolerance_fast.evaluate_chunk`): the Monte Carlo
+(:mod:`swingdrive.analysis.tolerance`) uses it, never the other way round. A sweep over designs on
+a cluster is :func:`swingdrive.analysis.tolerance.monte_carlo_sweep`.
 """
 
 from __future__ import annotations
@@ -25,9 +30,11 @@ from __future__ import annotations
 import itertools
 import os
 import re
+import sys
 from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
 from contextlib import contextmanager
 
+from swingdrive.analysis.tolerance_fast import evaluate_chunk
 from swingdrive.exceptions import ConfigError
 
 _ADDRESS = re.compile(r"^(?:(?:tcp|tls|ws|wss|ucx)://)?(?:[A-Za-z0-9._-]+|\[[0-9A-Fa-f:]+\]):(\d{1,5})/?$")
@@ -79,12 +86,6 @@ def _client_for(scheduler):
         return Client(scheduler, timeout="10s", set_as_default=False), True
     except Exception as exc:  # noqa: BLE001 (OSError, TimeoutError or dask's own CommClosedError)
         raise ConfigError(f"scheduler={scheduler!r}: cannot connect to a dask.distributed scheduler ({exc})") from None
-
-
-def _run(evaluator, spec, seed, start, stop):
-    from swingdrive.analysis.tolerance import evaluate_chunk
-
-    return evaluate_chunk(evaluator, spec, seed, start, stop)
 
 
 def _openblas_thread_functions():
@@ -145,8 +146,15 @@ IN_FLIGHT_PER_WORKER = 2  # chunks queued per worker: one running, one ready, so
 # on a stop (an exception from on_result) at most this many chunks per worker are still computed
 
 
+def progress_bar(total, enabled: bool, desc: str):
+    """A tqdm bar on stderr counting ``total`` assemblies (a disabled one when ``enabled`` is false)."""
+    from tqdm import tqdm
+
+    return tqdm(total=total, disable=not enabled, file=sys.stderr, unit="asm", desc=desc, leave=False)
+
+
 def map_chunks(evaluator, spec, seed: int, bounds, *, scheduler=None, progress: bool = False,
-               workers: int | None = None, on_result=None) -> list:
+               workers: int | None = None, on_result=None, chunk=evaluate_chunk) -> list:
     """Metrics of every chunk ``(start, stop)`` in ``bounds``, in that order.
 
     Chunks are submitted a few at a time (:data:`IN_FLIGHT_PER_WORKER` per worker), not all at
@@ -157,7 +165,7 @@ def map_chunks(evaluator, spec, seed: int, bounds, *, scheduler=None, progress: 
     Parameters
     ----------
     evaluator : LinearTE
-        The fast evaluator in the draw layout (:func:`~swingdrive.analysis.tolerance.fast_evaluator`).
+        The fast evaluator in the draw layout (:func:`~swingdrive.analysis.tolerance_fast.fast_evaluator`).
     spec : ToleranceSpec
     seed : int
     bounds : list of (int, int)
@@ -172,13 +180,15 @@ def map_chunks(evaluator, spec, seed: int, bounds, *, scheduler=None, progress: 
         ``on_result(k, metrics)`` receives chunk ``k`` as soon as it is done (in the calling
         thread, in completion order), and the returned list holds ``None`` instead (so that a
         large run never holds its results twice).
+    chunk : callable
+        ``chunk(evaluator, spec, seed, start, stop)`` -> metrics of one chunk (default
+        :func:`~swingdrive.analysis.tolerance_fast.evaluate_chunk`); on a cluster it must be
+        importable by the workers (a module-level function).
     """
     keep = (lambda k, r: r) if on_result is None else (lambda k, r: on_result(k, r))
-    from swingdrive.analysis.tolerance import _progress_bar
-
     total = sum(b - a for a, b in bounds)
     out = [None] * len(bounds)
-    with _progress_bar(total, progress, "Monte Carlo") as bar:
+    with progress_bar(total, progress, "Monte Carlo") as bar:
         def take(k, result):
             out[k] = keep(k, result)
             bar.update(bounds[k][1] - bounds[k][0])
@@ -188,22 +198,22 @@ def map_chunks(evaluator, spec, seed: int, bounds, *, scheduler=None, progress: 
             if workers > 1 and len(bounds) > 1:
                 with single_threaded_blas() as limited:
                     if limited:
-                        _threads(evaluator, spec, seed, bounds, workers, take)
+                        _threads(chunk, evaluator, spec, seed, bounds, workers, take)
                         return out
             for k, (a, b) in enumerate(bounds):
-                take(k, _run(evaluator, spec, seed, a, b))
+                take(k, chunk(evaluator, spec, seed, a, b))
             return out
         client, owned = _client_for(scheduler)
         try:
             with client.as_current():
-                _dask(client, evaluator, spec, seed, bounds, take)
+                _dask(client, chunk, evaluator, spec, seed, bounds, take)
             return out
         finally:
             if owned:
                 client.close()
 
 
-def _threads(evaluator, spec, seed, bounds, workers, take):
+def _threads(chunk, evaluator, spec, seed, bounds, workers, take):
     """Chunks on a thread pool, a bounded number in flight; ``take(k, result)`` in this thread."""
     pool = ThreadPoolExecutor(workers)
     pending = {}
@@ -211,7 +221,7 @@ def _threads(evaluator, spec, seed, bounds, workers, take):
     try:
         def submit(n):
             for k, (a, b) in itertools.islice(todo, n):
-                pending[pool.submit(_run, evaluator, spec, seed, a, b)] = k
+                pending[pool.submit(chunk, evaluator, spec, seed, a, b)] = k
 
         submit(IN_FLIGHT_PER_WORKER * workers)
         while pending:
@@ -224,7 +234,7 @@ def _threads(evaluator, spec, seed, bounds, workers, take):
         pool.shutdown(wait=True, cancel_futures=True)
 
 
-def _dask(client, evaluator, spec, seed, bounds, take):
+def _dask(client, chunk, evaluator, spec, seed, bounds, take):
     """Chunks as dask tasks, a bounded number in flight (per worker thread of the cluster)."""
     from distributed import as_completed
 
@@ -236,7 +246,7 @@ def _dask(client, evaluator, spec, seed, bounds, take):
     def submit(n):
         futs = []
         for k, (a, b) in itertools.islice(todo, n):
-            f = client.submit(_run, ev, sp, seed, a, b, pure=False)
+            f = client.submit(chunk, ev, sp, seed, a, b, pure=False)
             pending[f.key] = (k, f)
             futs.append(f)
         return futs
@@ -254,15 +264,3 @@ def _dask(client, evaluator, spec, seed, bounds, take):
         client.cancel([f for _, f in pending.values()])
         raise
 
-
-def monte_carlo_sweep(designs, tolerances=None, *, scheduler=None, **kwargs) -> list:
-    """:func:`~swingdrive.analysis.tolerance.monte_carlo` for each design of a sweep.
-
-    Each design gets the same seed, hence the same standardised assemblies (common random numbers:
-    differences between designs are not sampling noise). ``tolerances`` is a function
-    ``design -> ToleranceSpec`` (e.g. ``lambda d: tolerances_from_table(table, d)``: a spec is laid out
-    for one design's teeth) or ``None`` for the paper's tolerances; ``kwargs`` go to ``monte_carlo``.
-    """
-    from swingdrive.analysis.tolerance import monte_carlo
-
-    return [monte_carlo(d, tolerances(d) if tolerances else None, scheduler=scheduler, **kwargs) for d in designs]

@@ -1,6 +1,6 @@
 """Tolerances of the loaded drive: lost motion, backlash, preload and loaded TE of built drives (issue 9).
 
-Each assembly drawn by :func:`swingdrive.analysis.tolerance.draw_assemblies` (the same assemblies
+Each assembly drawn by :func:`swingdrive.analysis.tolerance_spec.draw_assemblies` (the same assemblies
 as ``swingdrive tolerance`` for the same seed) is a set of per-tooth gaps ``g_j = OT_s e_j``: a
 matrix product of its parameter vector with the gap influence tensor of a first-order model
 (``linear`` or ``paper``; the linear gap where the model masks a dwell tooth). Its datasheet
@@ -27,6 +27,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from swingdrive.analysis.tolerance_spec import BLOCK, draw_assemblies
 from swingdrive.exceptions import ConfigError
 from swingdrive.load import LoadSpec, datasheet_positions, torque_capacity
 from swingdrive.load.solver import (
@@ -138,7 +139,7 @@ def load_monte_carlo(design, spec, *, samples: int, seed: int = 0, load: LoadSpe
     ----------
     design : Design
     spec : ToleranceSpec
-        Tolerances (``swingdrive.analysis.tolerance.tolerances_from_table``).
+        Tolerances (:func:`swingdrive.config.tolerances_from_table`).
     samples : int
         Assemblies.
     seed : int
@@ -155,8 +156,6 @@ def load_monte_carlo(design, spec, *, samples: int, seed: int = 0, load: LoadSpe
     progress : callable, optional
         Called with the number of assemblies done.
     """
-    from swingdrive.analysis.tolerance import BLOCK, draw_assemblies
-
     if model not in ("linear", "paper"):
         raise ConfigError(f"model={model!r}: the loaded Monte Carlo takes a first-order gap model, linear or paper")
     if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 1:

@@ -30,19 +30,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from swingdrive.analysis.defaults import DEFAULT_SOBOL_SAMPLES
-from swingdrive.analysis.tolerance import (
-    DEFAULT_STEP_DEG,
-    METRICS,
-    ToleranceSpec,
-    _check_confidence,
-    _check_seed,
-    _choice,
-    linear_te,
-    tolerance_spec_of,
-)
+from swingdrive.analysis.tolerance import DEFAULT_STEP_DEG, METRICS, ToleranceSpec, linear_te, tolerance_spec_of
+from swingdrive.analysis.tolerance_stats import check_confidence as _check_confidence
+from swingdrive.analysis.tolerance_stats import check_seed as _check_seed
 from swingdrive.exceptions import ConfigError
 from swingdrive.te.api import transmission_error
 from swingdrive.te.errors import ERROR_GROUPS, ERROR_KEYS, ErrorSet, paper_errors
+from swingdrive.validation import check_choice as _choice
 from swingdrive.validation import is_integer
 
 DEFAULT_RESAMPLES = 200  # bootstrap resamples of SALib's confidence intervals
