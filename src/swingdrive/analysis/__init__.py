@@ -1,11 +1,19 @@
 """Analyses built on the TE models: tolerance Monte Carlo, sensitivity, tolerance allocation.
 
 - :mod:`~swingdrive.analysis.tolerance`: from tolerances (a :class:`ToleranceSpec`) to the distribution of TE
-  over many built drives (fast matrix-product Monte Carlo, statistics, yield).
+  over many built drives (fast matrix-product Monte Carlo, statistics, yield): :func:`monte_carlo` with its
+  :class:`MonteCarloOptions`. The module is the public face of its stages:
+  :mod:`~swingdrive.analysis.tolerance_spec` (tolerances, draw laws, random streams),
+  :mod:`~swingdrive.analysis.tolerance_fast` (the matrix-product evaluator, the per-assembly path),
+  :mod:`~swingdrive.analysis.tolerance_stats` (percentiles, bootstrap intervals, yield),
+  :mod:`~swingdrive.analysis.tolerance_stream` (bounded memory: accumulators, histogram, CSV rows) and
+  :mod:`~swingdrive.analysis.tolerance_result` (:class:`ToleranceResult`).
+- :mod:`~swingdrive.analysis.load_tolerance`: the loaded drive's lost motion, backlash, preload and loaded TE
+  over the same assemblies.
 - :mod:`~swingdrive.analysis.sensitivity`: which error matters (the paper's one-at-a-time ranking,
   Sobol indices over the six error groups).
 - :mod:`~swingdrive.analysis.allocation`: the cheapest tolerances that meet a TE budget at a yield.
-- :mod:`~swingdrive.analysis.distributed`: the same studies on a dask.distributed cluster.
+- :mod:`~swingdrive.analysis.distributed`: the chunks of a study on threads or a dask.distributed cluster.
 """
 
 import importlib
@@ -13,8 +21,8 @@ import importlib
 _LAZY = {  # public name -> submodule; loaded on first use so that importing a light submodule
     # (swingdrive.analysis.defaults, for the CLI) does not pull in SciPy
     name: "swingdrive.analysis.tolerance"
-    for name in ("ToleranceResult", "ToleranceSpec", "default_tolerance_spec", "distribution_summary", "linear_te",
-                 "monte_carlo", "quantile_ci", "yield_estimate")
+    for name in ("MonteCarloOptions", "ToleranceResult", "ToleranceSpec", "default_tolerance_spec",
+                 "distribution_summary", "linear_te", "monte_carlo", "quantile_ci", "yield_estimate")
 }
 
 
@@ -25,6 +33,6 @@ def __getattr__(name):
 
 
 __all__ = [
-    "ToleranceResult", "ToleranceSpec", "default_tolerance_spec", "distribution_summary", "linear_te",
-    "monte_carlo", "quantile_ci", "yield_estimate",
+    "MonteCarloOptions", "ToleranceResult", "ToleranceSpec", "default_tolerance_spec", "distribution_summary",
+    "linear_te", "monte_carlo", "quantile_ci", "yield_estimate",
 ]

@@ -22,7 +22,7 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
-from swingdrive.analysis.tolerance import ToleranceSpec
+from swingdrive.analysis.tolerance_spec import ToleranceSpec
 from swingdrive.config.errors import errors_from_table
 from swingdrive.config.load import load_spec_from_table
 from swingdrive.config.rig import rig_from_options

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from swingdrive.analysis.tolerance import DISTRIBUTIONS, ToleranceItem, ToleranceSpec, default_tolerance_spec
+from swingdrive.analysis.tolerance_spec import DISTRIBUTIONS, ToleranceItem, ToleranceSpec, default_tolerance_spec
 from swingdrive.exceptions import ConfigError
 from swingdrive.te.errors import ERROR_KEYS, PAPER_ERROR_MM, parameter_names
 from swingdrive.validation import as_table, check_keys, harmonic_entries, require_number
