@@ -31,6 +31,7 @@ _LAZY = {  # public name -> the module that defines it
     "TEResult": "swingdrive.te.api", "transmission_error": "swingdrive.te.api", "influence_matrix": "swingdrive.te.api",
     "paper_study": "swingdrive.te.study", "verify": "swingdrive.te.study",
     "ToleranceResult": "swingdrive.analysis.tolerance", "monte_carlo": "swingdrive.analysis.tolerance",
+    "MonteCarloOptions": "swingdrive.analysis.tolerance",
     "tolerances_from_table": "swingdrive.config", "ToleranceSpec": "swingdrive.analysis.tolerance",
     "default_tolerance_table": "swingdrive.config", "load_spec_from_table": "swingdrive.config",
     "one_at_a_time": "swingdrive.analysis.sensitivity", "sobol_indices": "swingdrive.analysis.sensitivity",

@@ -59,8 +59,7 @@ def make_router(ctx: WebContext) -> APIRouter:
     @router.get("/api/defaults")
     def defaults():
         """The paper's drive and study conditions, to fill the form."""
-        from swingdrive.config import default_tolerance_table
-        from swingdrive.config import paper_error_table
+        from swingdrive.config import default_tolerance_table, paper_error_table
 
         return ok_json({
             "design": Design().to_dict(),
