@@ -26,6 +26,7 @@ def test_importing_and_drawing_keeps_the_callers_matplotlib_backend():
         "import matplotlib; matplotlib.use('svg')\n"
         "import swingdrive.report, swingdrive.report.figures, swingdrive.report.build\n"
         "import swingdrive.plot.te_plots, swingdrive.plot.tolerance_plots, swingdrive.rig.plot\n"
+        "import swingdrive.plot.load_plots, swingdrive.plot.explore_plots, swingdrive.rig.plot_tests\n"
         "from swingdrive.plot.drawing import plot_drive\n"
         "from swingdrive import Design\n"
         "plot_drive(Design())\n"
@@ -34,6 +35,21 @@ def test_importing_and_drawing_keeps_the_callers_matplotlib_backend():
     out = _python(code, MPLBACKEND="svg")
     assert out.returncode == 0, out.stderr[-2000:]
     assert out.stdout.strip() == "svg"
+
+
+def test_only_the_cli_picks_a_matplotlib_backend():
+    # read from the source, so that a module no test imports cannot call matplotlib.use unseen
+    import ast
+
+    offenders = []
+    for path in sorted((ROOT / "src" / "swingdrive").rglob("*.py")):
+        if path.parent.name == "cli":
+            continue
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute) and node.func.attr == "use" \
+                    and isinstance(node.func.value, ast.Name) and node.func.value.id in ("matplotlib", "mpl"):
+                offenders.append(f"{path.relative_to(ROOT)}:{node.lineno}")
+    assert not offenders, offenders
 
 
 def test_the_cli_entry_point_picks_agg():
@@ -167,3 +183,31 @@ def test_result_objects_plot_and_give_plain_values():
     json.dumps(dd, allow_nan=False)  # plain values only
     assert dd["samples"] == 512 and dd["summary"] == mc.summary()
     assert d.plot(20.0).axes
+
+
+def test_loaded_drive_and_sweep_results_draw_themselves():
+    """``.plot()`` of the datasheet, its torque-angle curve and a sweep draw the result's own numbers."""
+    import matplotlib.pyplot as plt
+
+    from swingdrive import ConfigError, Design
+    from swingdrive.explore.sweep import SweepResult
+    from swingdrive.load import LoadSpec, datasheet
+
+    ds = datasheet(Design(), LoadSpec(), wg_angle=np.radians([0.0, 7.5, 15.0]), n_torque=5)
+    ax = ds.plot()
+    assert np.array_equal(ax.lines[0].get_ydata(), ds.curve.torque_Nm)
+    ax = ds.plot("load_sharing")
+    assert len(ax.lines) == Design().movable_teeth
+    ax = ds.plot("pressure")
+    assert ax.lines[-1].get_ydata()[0] == ds.allowable_pressure_MPa
+    with pytest.raises(ConfigError, match=r"what='stress': choose one of torque_angle, load_sharing, pressure"):
+        ds.plot("stress")
+    ax = ds.curve.plot(rated_torque=ds.rated_torque_Nm)
+    assert np.array_equal(ax.lines[0].get_xdata(), ds.curve.angle_arcmin)
+    values = np.array([0.12, 0.15, 0.18])
+    sw = SweepResult([("swing_coefficient", values)], {"outer_diameter": np.array([120.0, 125.0, 130.0])},
+                     np.array([True, True, False]), [None, None, "undercut"], {"swing_coefficient": "-"})
+    fig = sw.plot()
+    line = fig.axes[0].lines[0]
+    assert np.array_equal(line.get_xdata(), values)
+    plt.close("all")

@@ -64,6 +64,13 @@ class SweepResult:
     base: dict | None = None
     info: dict = field(default_factory=dict)
 
+    def plot(self, path=None):
+        """One line plot per metric (one parameter) or heat map with the validity boundary (two); returns the
+        Figure, written to ``path`` if given (:func:`swingdrive.plot.explore_plots.plot_sweep`)."""
+        from swingdrive.plot.explore_plots import plot_sweep
+
+        return plot_sweep(self, path)
+
     def to_dict(self) -> dict:
         """Plain values for ``--json``: swept parameters and metrics with their units, ``valid``, ``reasons``, ``base``."""
         from swingdrive.explore.objectives import OBJECTIVES

@@ -111,6 +111,13 @@ class TorqueAngleCurve:
     torque_Nm: np.ndarray
     angle_arcmin: np.ndarray
 
+    def plot(self, ax=None, *, rated_torque: float | None = None, label: str | None = None):
+        """Draw torque [N·m] against wind-up [arcmin]; ``rated_torque`` [N·m] marks the lost-motion band
+        and the rigidity secant. Returns the Axes (:func:`swingdrive.plot.load_plots.plot_torque_angle`)."""
+        from swingdrive.plot.load_plots import plot_torque_angle
+
+        return plot_torque_angle(self, ax, label=label, rated_torque=rated_torque)
+
     def to_dict(self) -> list:
         """The curve as a list of ``{"torque_Nm": [N·m], "angle_arcmin": [arcmin]}`` points, in order."""
         return [{"torque_Nm": float(t), "angle_arcmin": float(a)} for t, a in zip(self.torque_Nm, self.angle_arcmin)]
@@ -181,6 +188,23 @@ class Datasheet:
     def curve(self) -> TorqueAngleCurve:
         """The torque--angle curve (torque [N·m], ring wind-up [arcmin]) as a :class:`TorqueAngleCurve`."""
         return TorqueAngleCurve(self.curve_torque_Nm, self.curve_angle_arcmin)
+
+    def plot(self, what: str = "torque_angle", ax=None):
+        """Draw one figure of the datasheet; returns the Axes.
+
+        ``what``: ``"torque_angle"`` (torque [N·m] against wind-up [arcmin], lost-motion band and rigidity
+        secant at the rated torque), ``"load_sharing"`` (ring contact force of each tooth [N] over the WG
+        angle [deg]) or ``"pressure"`` (maximum Hertz pressure [MPa] against the allowable).
+        """
+        from swingdrive.plot import load_plots
+        from swingdrive.validation import check_choice
+
+        check_choice("what", what, ("torque_angle", "load_sharing", "pressure"))
+        if what == "torque_angle":
+            return load_plots.plot_torque_angle(self.curve, ax, rated_torque=self.rated_torque_Nm)
+        if what == "load_sharing":
+            return load_plots.plot_load_sharing(self, ax)
+        return load_plots.plot_contact_pressure(self, ax)
 
     def to_dict(self, arrays: bool = True) -> dict:
         """Plain numbers; ``arrays`` adds the per-position arrays, the curve and the load sharing."""

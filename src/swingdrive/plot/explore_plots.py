@@ -21,10 +21,6 @@ def plot_pareto(result, path=None, ax=None):
     Two objectives: one against the other. Three: the first two as axes and the third as colour.
     Grey dots are the other feasible designs evaluated during the search.
     """
-    import matplotlib
-
-    if path is not None and ax is None:
-        matplotlib.use("Agg", force=False)
     import matplotlib.pyplot as plt
 
     names = result.objectives
@@ -75,10 +71,6 @@ def plot_pareto(result, path=None, ax=None):
 def plot_sweep(result, path=None):
     """A sweep (:class:`~swingdrive.explore.sweep.SweepResult`): one line per metric for one parameter;
     for two parameters one heat map per metric with the boundary of the valid region drawn."""
-    import matplotlib
-
-    if path is not None:
-        matplotlib.use("Agg", force=False)
     import matplotlib.pyplot as plt
 
     metrics = list(result.metrics)
