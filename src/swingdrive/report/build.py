@@ -394,11 +394,11 @@ def build_report(config=None, out="report.html", recording=None, pdf: bool = Fal
     cfg = D.as_config(config)
     out = Path(out)
     if out.is_dir():
-        raise ConfigError(f"--out={str(out)!r}: is a directory, expected an .html file path")
+        raise ConfigError(f"out={str(out)!r}: is a directory, expected an .html file path")
     if not out.parent.exists():
-        raise ConfigError(f"--out={str(out)!r}: the folder {str(out.parent)!r} does not exist")
+        raise ConfigError(f"out={str(out)!r}: the folder {str(out.parent)!r} does not exist")
     if recording is not None and not Path(recording).is_file():
-        raise ConfigError(f"--recording={str(recording)!r}: no such file")
+        raise ConfigError(f"recording={str(recording)!r}: no such file")
     options = options or ReportOptions()
     if options.front is not None:  # a bad folder fails before any work
         from swingdrive.report.sections_explore import read_front
@@ -418,7 +418,7 @@ def build_report(config=None, out="report.html", recording=None, pdf: bool = Fal
             pdf_path = out.with_suffix(".pdf")
             pages = write_pdf(sections, pdf_path, title, meta)
     except OSError as exc:
-        raise ConfigError(f"--out={str(out)!r}: cannot write the file ({exc.strerror or exc})") from None
+        raise ConfigError(f"out={str(out)!r}: cannot write the file ({exc.strerror or exc})") from None
     finally:
         for s in sections:
             for b in s.figures:
