@@ -80,11 +80,30 @@ class LoadToleranceResult:
 
     @property
     def lost_motion_yield(self) -> float | None:
+        """Share of assemblies whose lost motion is within ``spec_lost_motion_arcmin`` [-].
+
+        Returns
+        -------
+        float or None
+            The fraction in [0, 1] of assemblies with ``lost_motion_arcmin <= spec_lost_motion_arcmin``
+            (both [arcmin]); None when no lost-motion spec was given.
+        """
         if self.spec_lost_motion_arcmin is None:
             return None
         return float(np.mean(self.lost_motion_arcmin <= self.spec_lost_motion_arcmin))
 
     def to_dict(self) -> dict:
+        """The settings of the run and the statistics of each figure, as plain values (for ``--json``).
+
+        Returns
+        -------
+        dict
+            ``samples``, ``seed``, ``model``, ``load_torque_Nm`` and ``rated_torque_Nm`` [N·m],
+            ``positions``; for each of ``lost_motion_arcmin`` and ``backlash_arcmin`` [arcmin],
+            ``preload_N`` [N], ``loaded_te_p2p_arcsec`` and ``loaded_te_mean_arcsec`` [arcsec] a dict
+            ``{"mean", "std", "p50", "p95", "p99", "max"}`` in that unit; ``exact_resolves``,
+            ``spec_lost_motion_arcmin`` [arcmin], ``lost_motion_yield`` [-] and the entries of ``info``.
+        """
         def stats(v):
             return {"mean": float(v.mean()), "std": float(v.std()), "p50": float(np.percentile(v, 50)),
                     "p95": float(np.percentile(v, 95)), "p99": float(np.percentile(v, 99)), "max": float(v.max())}

@@ -67,6 +67,24 @@ class ToleranceResult:
                            f"or a larger store_limit")
 
     def metric(self, name: str) -> np.ndarray:
+        """The per-assembly values of one metric [rad].
+
+        Parameters
+        ----------
+        name : str
+            One of :data:`~swingdrive.analysis.tolerance_fast.METRICS`: ``"peak_to_peak"``,
+            ``"max_abs"``, ``"rms"``, ``"mean"``.
+
+        Returns
+        -------
+        ndarray (samples,)
+            The metric of each assembly [rad].
+
+        Raises
+        ------
+        ConfigError
+            ``name`` is not a metric, or the run was streamed and kept no per-assembly values.
+        """
         _choice("metric", name, METRICS)
         if self.streamed:
             raise self._not_stored(f"metric={name!r}")

@@ -69,6 +69,7 @@ class ToleranceItem:
 
     @property
     def n_draws(self) -> int:
+        """Number of independent draws of the item: one per column (scalar) or per row (polar)."""
         return int(self.columns.shape[0])
 
 
@@ -208,6 +209,14 @@ class ToleranceSpec:
         return z
 
     def to_dict(self) -> dict:
+        """The tolerance entries and cost factors, as plain values (for ``--json`` and reports).
+
+        Returns
+        -------
+        dict
+            ``{"entries": {name: {"tolerance_mm" [mm], "distribution", "count"}}, "costs": {group: c_k}}``,
+            ``count`` being :attr:`ToleranceItem.n_draws` and ``c_k`` the group's cost factor [-].
+        """
         out = {}
         for it in self.items:
             out[it.name] = {"tolerance_mm": it.tolerance, "distribution": it.law, "count": it.n_draws}

@@ -122,6 +122,19 @@ class Space:
         return np.array(x, float)
 
     def repair(self, X):
+        """Variable vectors brought into the space: clipped to the bounds, integer variables rounded.
+
+        Parameters
+        ----------
+        X : array_like (n, n_variables)
+            Rows of variables in the order of :attr:`names`, in their units (lengths [mm], the swing
+            coefficient [rad], tooth pair and motion law as indices).
+
+        Returns
+        -------
+        ndarray (n, n_variables)
+            A new array, each value within ``[lower, upper]`` and the integer columns whole.
+        """
         X = np.clip(np.asarray(X, float), self.lower, self.upper)
         X[:, self.integer] = np.round(X[:, self.integer])
         return X
@@ -156,6 +169,23 @@ def initial_population(space: Space, size: int, seed: int, reference: dict | Non
 
 
 def constraint_names(req: Requirement, objectives) -> tuple:
+    """Names of the constraint margins a candidate is judged by, in the order of its constraint vector.
+
+    Parameters
+    ----------
+    req : Requirement
+        The requirement; its TE and lost-motion budgets add their constraints when given.
+    objectives : sequence of str
+        The objectives searched (names of :data:`~swingdrive.explore.objectives.OBJECTIVES`); the
+        loaded-drive constraints are added when they or the requirement need the loaded drive.
+
+    Returns
+    -------
+    tuple of str
+        The geometric rules (:data:`GEOMETRIC`) and the designer's rules (:data:`DESIGNER`), then
+        ``te_budget`` [arcsec] when the requirement has a TE budget, then ``torque`` [N·m] and, with a
+        lost-motion budget, ``lost_motion_budget`` [arcmin] when the loaded drive is evaluated.
+    """
     from swingdrive.explore.objectives import uses_load
 
     names = GEOMETRIC + DESIGNER

@@ -32,7 +32,8 @@ class Table:
     """A table of text cells with a title above it.
 
     ``status_col`` is the index of a pass / warn / fail column (coloured); ``widths`` are relative
-    column widths for the PDF; ``wrap`` columns are set as wrapping paragraphs.
+    column widths for the PDF; ``mono`` sets every cell in a monospaced font (listings of keys and
+    values).
     """
 
     title: str
@@ -64,6 +65,7 @@ class Figure:
 
     @property
     def data_uri(self) -> str:
+        """The PNG of :attr:`png` as a base64 ``data:image/png`` URI, for embedding in the HTML report."""
         import base64
 
         return "data:image/png;base64," + base64.b64encode(self.png).decode("ascii")
@@ -81,6 +83,7 @@ class Section:
 
     @property
     def figures(self) -> list:
+        """The section's :class:`Figure` blocks, in the order they appear."""
         return [b for b in self.blocks if isinstance(b, Figure)]
 
 
