@@ -86,6 +86,21 @@ class ReportOptions:
 
 
 def section_design(cfg, req: list) -> Section:
+    """The design section: dimensions and derived quantities (lengths [mm], angles [deg]) and the design checks.
+
+    Parameters
+    ----------
+    cfg : Config
+        The configuration; its ``design`` is summarised and checked (:func:`swingdrive.checks.design_checks`).
+    req : list of Requirement
+        The results summary; one row per design check is appended (limit, value, status).
+
+    Returns
+    -------
+    Section
+        ``"design"``: the configuration's source, the dimension and derived-quantity tables, the
+        table of checks and the design's warnings.
+    """
     from swingdrive.checks import design_checks
     from swingdrive.kinematics import design_summary
 
@@ -108,6 +123,20 @@ def section_design(cfg, req: list) -> Section:
 
 
 def section_geometry(cfg, opts: ReportOptions) -> Section:
+    """The drawings: the assembled drive at ``opts.wg_angle_deg`` [deg] and the WG and ring profiles.
+
+    Parameters
+    ----------
+    cfg : Config
+        The configuration whose ``design`` is drawn.
+    opts : ReportOptions
+        ``wg_angle_deg`` [deg] is the WG angle of the drawing of the assembled drive.
+
+    Returns
+    -------
+    Section
+        ``"drawing"`` with the two figures and their captions.
+    """
     fig1 = F.drive_figure(cfg.design, math.radians(opts.wg_angle_deg))
     d = cfg.design
     cap1 = (f"The assembled drive at WG angle {opts.wg_angle_deg:g}° (Zk = {d.ring_teeth}, Zh = {d.waves}, "
@@ -132,6 +161,31 @@ TE_HEADS = ["mean offset [arcsec]", "peak-to-peak [arcsec]", "max |TE| [arcsec]"
 
 
 def section_te(cfg, errors, from_file: bool, opts: ReportOptions, req: list, meta: ReportMeta) -> tuple[Section, dict]:
+    """The TE section: TE [arcsec] of each error group alone and all together, and under the three models.
+
+    Parameters
+    ----------
+    cfg : Config
+        The configuration whose ``design`` is computed.
+    errors : ErrorSet
+        The component errors [mm, rad] (:func:`swingdrive.report.data.config_errors`).
+    from_file : bool
+        True when ``errors`` come from the config's ``[errors]``, False for the paper's study
+        conditions (stated in the section).
+    opts : ReportOptions
+        ``model``, ``combine``, ``tooth`` and ``step_deg`` [deg] of the computation.
+    req : list of Requirement
+        The results summary; the combined TE peak-to-peak [arcsec] is appended, against
+        ``meta.te_peak_to_peak_limit_arcsec`` when given (else as information).
+    meta : ReportMeta
+        The report's requirements.
+
+    Returns
+    -------
+    (Section, dict)
+        The section ``"te"`` and ``{"groups": {group: TEResult}, "models": {model: TEResult}}`` for the
+        appendix; the dict is empty (and no requirement appended) when every error is zero.
+    """
     design = cfg.design
     kw = dict(combine=opts.combine, tooth=opts.tooth, step_deg=opts.step_deg)
     origin = ("the errors of the config's [errors] table" if from_file else
@@ -170,7 +224,7 @@ def section_te(cfg, errors, from_file: bool, opts: ReportOptions, req: list, met
     return sec, {"groups": groups, "models": models}
 
 
-PAPER_STATED = {  # what Wei 2020 sect. 5 states about each of its Fig. 6a-g (MODEL.md sect. 8)
+PAPER_STATED = {  # what Wei 2020, sect. 5 states about each panel of Wei 2020, Fig. 6a-g (MODEL.md sect. 8)
     "wg_profile": {},
     "wg_eccentricity": {"max_arcsec": 0.018 * ARCSEC_PER_DEG},
     "rod_eccentricity": {},
@@ -187,7 +241,7 @@ def _g(x) -> str:
 
 
 def section_paper(opts: ReportOptions) -> Section:
-    """Wei 2020 Fig. 6a-g recomputed on the paper's drive, TE in arcsec, the paper's stated values drawn."""
+    """Wei 2020, Fig. 6a-g recomputed on the paper's drive, TE in arcsec, the paper's stated values drawn."""
     from swingdrive.design import PAPER_DESIGN
     from swingdrive.te.study import GROUP_LABELS, PAPER_CLAIMS, paper_study
 
@@ -276,6 +330,21 @@ def section_loaded(cfg, errors, opts: ReportOptions, req: list) -> Section | Non
 
 
 def summary_section(req: list, meta: ReportMeta) -> Section:
+    """The results summary: the overall verdict and every requirement, performance first, then design rules.
+
+    Parameters
+    ----------
+    req : list of Requirement
+        The rows the other sections appended (each with its limit, value and status).
+    meta : ReportMeta
+        The report's title block and requirements; not read here (the limits are already in ``req``).
+
+    Returns
+    -------
+    Section
+        ``"summary"``: "FAIL" naming each failed requirement, else "PASS" (with the count of warnings),
+        and the table of requirements.
+    """
     req = sorted(req, key=lambda r: r.requirement.startswith("Design: "))  # performance first, then the design rules
     rows = [[r.requirement, r.limit, r.value, STATUS_WORDS[r.status]] for r in req]
     n_fail = sum(r.status == "fail" for r in req)

@@ -35,6 +35,19 @@ plt.rcParams.update({"font.size": 8, "axes.titlesize": 9, "axes.labelsize": 8, "
 
 
 def png_bytes(fig, dpi: int = FIGURE_DPI) -> bytes:
+    """The figure rendered as PNG, cropped to its content.
+
+    Parameters
+    ----------
+    fig : matplotlib Figure
+    dpi : int
+        Resolution [dots per inch]; the default :data:`FIGURE_DPI` is the report's one rendering.
+
+    Returns
+    -------
+    bytes
+        The PNG file's content.
+    """
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=dpi, bbox_inches="tight")
     return buf.getvalue()
@@ -110,6 +123,19 @@ def _scale_to(ax, ys, pad: float = 0.08):
 
 
 def drive_figure(design, wg_angle_rad: float = 0.0):
+    """The assembled drive at one WG angle, sized for the report (:func:`swingdrive.plot.drawing.plot_drive`).
+
+    Parameters
+    ----------
+    design : Design
+    wg_angle_rad : float
+        WG angle ``phi`` [rad].
+
+    Returns
+    -------
+    matplotlib Figure
+        :data:`WIDTH_IN` x 4.6 in, no title (the caption carries it), legend to the right.
+    """
     from swingdrive.plot.drawing import plot_drive
 
     fig = plot_drive(design, wg_angle_rad)
@@ -119,6 +145,19 @@ def drive_figure(design, wg_angle_rad: float = 0.0):
 
 
 def profiles_figure(design):
+    """Pitch curves and actual profiles of the WG and the ring, sized for the report.
+
+    Drawn by :func:`swingdrive.plot.drawing.plot_profiles` in the body frames of the two parts.
+
+    Parameters
+    ----------
+    design : Design
+
+    Returns
+    -------
+    matplotlib Figure
+        :data:`WIDTH_IN` x 4.6 in, no title (the caption carries it), legend to the right.
+    """
     from swingdrive.plot.drawing import plot_profiles
 
     fig = plot_profiles(design)
@@ -168,19 +207,28 @@ def te_models_figure(results: dict):
 
 
 def paper_figure(curves: dict, group: str, models, stated: dict, ratio: float):
-    """One of Wei 2020 Fig. 6a-g recomputed (one tooth over a ring revolution) with the paper's stated values drawn.
+    """One panel of Wei 2020, Fig. 6a-g recomputed (one tooth over a ring revolution), the paper's stated values drawn.
 
     Parameters
     ----------
     curves : dict
         ``{(group, model): TEResult}`` of :func:`swingdrive.te.study.paper_study`.
+    group : str
+        The error group of the panel, a key of :data:`~swingdrive.te.study.GROUP_LABELS` (``"combined"``
+        for Wei 2020, Fig. 6g).
+    models : sequence of str
+        The models drawn, each a curve of TE [arcsec] against the ring angle [deg].
     stated : dict
-        ``{"max_arcsec": value}`` draws the paper's stated maximum |TE| as dashed lines at +-value;
+        ``{"max_arcsec": value}`` draws the paper's stated maximum |TE| [arcsec] as dash-dot lines at +-value;
         ``{"peaks": n}`` marks the local maxima of the exact (or last) model and states ``n``;
         ``{"half_wg_rev": True}`` draws the half WG revolutions (the paper's "two identical changes
         per WG revolution").
     ratio : float
-        ``i``: a WG revolution is ``360 / i`` deg of ring angle.
+        ``i`` [-]: a WG revolution is ``360 / i`` deg of ring angle.
+
+    Returns
+    -------
+    matplotlib Figure
     """
     fig, ax = plt.subplots(figsize=(WIDTH_IN, 2.6))
     ys = []

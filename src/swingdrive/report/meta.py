@@ -40,6 +40,7 @@ class ReportMeta:
     yield_percent: float | None = None
 
     def with_date(self) -> ReportMeta:
+        """This title block if it has a date, else a copy dated today (ISO 8601, ``YYYY-MM-DD``)."""
         return self if self.date else replace(self, date=_dt.date.today().isoformat())
 
     def override(self, **kw) -> ReportMeta:

@@ -65,6 +65,29 @@ def _datasheet_table(cfg, spec, errors, model, ds):
 
 
 def loaded_section(load, cfg, errors, opts, req):
+    """The loaded-drive section: datasheet, torque-angle curve, load sharing and contact pressure.
+
+    Parameters
+    ----------
+    load : module
+        :mod:`swingdrive.load`, passed in by :func:`swingdrive.report.sections_opt.loaded_section`.
+    cfg : Config
+        The configuration: its ``design`` and ``[load]`` table (the default :class:`LoadSpec` without one).
+    errors : ErrorSet
+        The component errors [mm, rad] of the TE section, which give each tooth's kinematic TE.
+    opts : ReportOptions
+        ``model``: the model of the per-tooth kinematic TE.
+    req : list of Requirement
+        The results summary; appended: the largest Hertz pressure at the working torque [MPa] against
+        the allowable, the torque capacity [N·m] against the rated torque when one is given, and the
+        lost motion [arcmin] and torsional rigidity [N·m/arcmin] as information.
+
+    Returns
+    -------
+    Section
+        ``"loaded"``; an omitted section (with its note) when the design fails a contact-coverage check,
+        as then no tooth can carry the torque at some WG angle.
+    """
     from swingdrive.checks import design_checks
 
     uncovered = [c.name for c in design_checks(cfg.design) if c.name.startswith("contact coverage") and c.status == "fail"]

@@ -24,7 +24,7 @@ from swingdrive.rig import plot as rplot
 
 REPORT_SAMPLES = 20_000  # assemblies in the report's Monte Carlo: the library default (p99 within ~1 %), < 2 s
 SOBOL_BASE_SAMPLES = 1024  # Saltelli base sample of the report's Sobol study: indices settle to ~0.02
-PAPER_RIG_LIMIT_DEG = 0.02  # Wei 2020 sect. 6: theory and test differ by at most 0.02 deg
+PAPER_RIG_LIMIT_DEG = 0.02  # Wei 2020, sect. 6: theory and test differ by at most 0.02 deg
 
 
 def _mc_model(opts):
@@ -36,6 +36,28 @@ def _mc_combine(opts):
 
 
 def tolerance_sections(cfg, opts, req, meta) -> list:
+    """The tolerance study (Monte Carlo) and the sensitivity (Sobol indices) of the config's ``[tolerances]``.
+
+    Parameters
+    ----------
+    cfg : Config
+        The configuration: its ``design`` and its tolerance spec (``[tolerances]``, tolerances [mm]).
+    opts : ReportOptions
+        ``samples`` (default :data:`REPORT_SAMPLES`) and ``seed`` (default 0) of the Monte Carlo, and
+        ``model``/``combine`` (``exact`` runs as ``linear``, ``single`` as ``loaded``); ``study``, a
+        :class:`~swingdrive.analysis.tolerance.ToleranceResult` already computed, is reported as it is.
+    req : list of Requirement
+        The results summary; the yield at ``meta.te_peak_to_peak_limit_arcsec`` is appended when a
+        limit is given.
+    meta : ReportMeta
+        The TE peak-to-peak limit [arcsec] and the yield target [%].
+
+    Returns
+    -------
+    list of Section
+        ``[tolerance section, sensitivity section]``; the sensitivity section is an omitted one (with
+        its note) when fewer than two error groups are toleranced.
+    """
     out = []
     design = cfg.design
     spec = cfg.tolerance_spec(design)
