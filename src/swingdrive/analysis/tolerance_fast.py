@@ -324,7 +324,7 @@ def direct_metrics(design, spec: ToleranceSpec, params, *, model="linear", combi
     if orders is None:
         orders = default_orders(design) if full_rev else ()
     errors = ErrorSet.from_vector(design, params, spec.wg_orders)
-    if combine == "loaded":  # the TE the errors add, linearised about the loaded equilibrium (MODEL.md 9)
+    if combine == "loaded":  # the TE the errors add, linearised about the loaded equilibrium (MODEL.md sect. 9)
         from swingdrive.load.solver import linearised_loaded_te
 
         te, valid = linearised_loaded_te(design, errors, phi, model)

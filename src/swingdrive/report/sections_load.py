@@ -72,7 +72,8 @@ def loaded_section(load, cfg, errors, opts, req):
     load : module
         :mod:`swingdrive.load`, passed in by :func:`swingdrive.report.sections_opt.loaded_section`.
     cfg : Config
-        The configuration: its ``design`` and ``[load]`` table (the default :class:`LoadSpec` without one).
+        The configuration: its ``design`` and ``[load]`` table (without one, the default
+        :class:`~swingdrive.load.LoadSpec`).
     errors : ErrorSet
         The component errors [mm, rad] of the TE section, which give each tooth's kinematic TE.
     opts : ReportOptions

@@ -77,6 +77,7 @@ def plotly_js_path() -> Path:
 
 @router.get("/vendor/plotly.min.js", include_in_schema=False)
 def plotly_js():
+    """``GET /vendor/plotly.min.js``: the installed wheel's Plotly.js, cacheable for a day (the charts work offline)."""
     return FileResponse(plotly_js_path(), media_type="application/javascript",
                         headers={"Cache-Control": "public, max-age=86400"})
 
@@ -140,6 +141,20 @@ def te_view(design, errors, o: dict, groups: str = "all") -> dict:
 
 
 def largest_error_mm(errors) -> float:
+    """The size of an error set: its largest parameter in absolute value [mm].
+
+    Parameters
+    ----------
+    errors : ErrorSet
+        The component errors [mm, rad].
+
+    Returns
+    -------
+    float
+        The largest |value| [mm] of the parameter vector (:meth:`~swingdrive.te.errors.ErrorSet.to_vector`:
+        eccentricity and WG-harmonic components x/y, profile constant, rod lengths, ring form, radial and
+        pitch errors); 1.0 for a measured WG profile table, which has no finite parameter set.
+    """
     from swingdrive.te.study import _largest_parameter
 
     return _largest_parameter(errors)

@@ -60,13 +60,25 @@ class StudyJob:
         self.thread = threading.Thread(target=self._run, name=f"study-{self.id}", daemon=True)
 
     def start(self):
+        """Start the study in its background thread and return the job (``StudyJob(...).start()``)."""
         self.thread.start()
         return self
 
     def cancel(self):
+        """Ask the study to stop: the next progress callback (after the current chunk) ends it as ``cancelled``."""
         self.cancel_event.set()
 
     def status(self) -> dict:
+        """The job's state for ``GET /api/study/{id}``, as plain values.
+
+        Returns
+        -------
+        dict
+            ``id``; ``state`` (``running``, ``done``, ``cancelled`` or ``error``); ``done`` and ``total``
+            assemblies and their ratio ``progress`` [-]; ``message`` (why it stopped, else empty);
+            ``elapsed_s`` [s], running time so far or of the whole run; ``result``, the study's JSON once done
+            (else None).
+        """
         return {
             "id": self.id, "state": self.state, "done": self.done, "total": self.total,
             "progress": self.done / self.total if self.total else 0.0, "message": self.message,
