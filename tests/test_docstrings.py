@@ -26,27 +26,11 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "swingdrive"
 
 # being refactored in parallel (issue 11); the lead empties this list after the merge
 ALLOWLIST = frozenset({
-    "analysis/__init__.py",
     "analysis/allocation.py",
-    "analysis/defaults.py",
-    "analysis/distributed.py",
-    "analysis/load_tolerance.py",
     "analysis/sensitivity.py",
-    "analysis/tolerance.py",
     "cli/datasheet_cmds.py",
     "cli/rig_cmds.py",
     "cli/rigtest_cmds.py",
-    "explore/search.py",
-    "report/__init__.py",
-    "report/build.py",
-    "report/data.py",
-    "report/figures.py",
-    "report/meta.py",
-    "report/names.py",
-    "report/pdf.py",
-    "report/sections_explore.py",
-    "report/sections_load.py",
-    "report/sections_opt.py",
     "rig/__init__.py",
     "rig/analysis.py",
     "rig/bidirectional.py",
@@ -69,12 +53,6 @@ ALLOWLIST = frozenset({
     "te/exact.py",
     "te/first_order.py",
     "te/study.py",
-    "web/__init__.py",
-    "web/app.py",
-    "web/routes_explore.py",
-    "web/routes_ui.py",
-    "web/validate.py",
-    "__init__.py",
 })
 
 

@@ -48,7 +48,7 @@ def tolerance_sections(cfg, opts, req, meta) -> list:
         :class:`~swingdrive.analysis.tolerance.ToleranceResult` already computed, is reported as it is.
     req : list of Requirement
         The results summary; the yield at ``meta.te_peak_to_peak_limit_arcsec`` is appended when a
-        limit is given.
+        limit is given and the yield is known (a streamed study counts it for its own budget only).
     meta : ReportMeta
         The TE peak-to-peak limit [arcsec] and the yield target [%].
 
