@@ -26,12 +26,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+from types import SimpleNamespace
 
 import numpy as np
 
 from swingdrive.exceptions import ConfigError
+from swingdrive.te.layout import BLOCKS, ERROR_FIELDS, ERROR_KEYS, ERROR_TYPE, PAPER_ORDER, PROFILE_FIELD, layout_of
 
-ERROR_KEYS = ("wg_eccentricity", "wg_profile", "rod_eccentricity", "rod_length", "ring_eccentricity", "ring_profile")
+__all__ = ["ERROR_GROUPS", "ERROR_KEYS", "PAPER_ERROR_MM", "PAPER_PHASE_DEG", "ErrorSet", "WGProfileError",
+           "paper_errors", "parameter_count", "parameter_groups", "parameter_names"]
 
 # The paper's study conditions (Wei 2020, sect. 5): every error 0.006 mm, every phase pi/3.
 PAPER_ERROR_MM = 0.006
@@ -80,8 +83,10 @@ class ErrorSet:
 
     @classmethod
     def zero(cls, design) -> "ErrorSet":
-        zb, zk = design.movable_teeth, design.ring_teeth
-        return cls(np.zeros(2), WGProfileError(), np.zeros((zb, 2)), np.zeros(zb), np.zeros(2), 0.0, np.zeros(zk), np.zeros(zk))
+        lay = layout_of(design)
+        kw = {b.field: np.zeros(lay.shape(b)) for b in BLOCKS if b.field != PROFILE_FIELD}
+        return cls(**{f: WGProfileError() if f == PROFILE_FIELD else (float(kw[f]) if kw[f].ndim == 0 else kw[f])
+                      for f in ERROR_FIELDS})
 
     def scaled(self, factor: float) -> "ErrorSet":
         """Every error multiplied by ``factor`` (phases kept): for convergence studies."""
@@ -92,10 +97,7 @@ class ErrorSet:
             wp.table_angle,
             None if wp.table_value is None else wp.table_value * factor,
         )
-        return ErrorSet(
-            self.wg_ecc * factor, wp, self.rod_ecc * factor, self.rod_length * factor, self.ring_ecc * factor,
-            self.ring_form * factor, self.ring_radial * factor, self.ring_pitch * factor,
-        )
+        return ErrorSet(**{f: wp if f == PROFILE_FIELD else getattr(self, f) * factor for f in ERROR_FIELDS})
 
     def only(self, group: str) -> "ErrorSet":
         """This set with every error group but ``group`` set to zero (see :data:`ERROR_GROUPS`)."""
@@ -105,10 +107,21 @@ class ErrorSet:
 
     @classmethod
     def zero_like(cls, other: "ErrorSet") -> "ErrorSet":
-        return cls(
-            np.zeros(2), WGProfileError(), np.zeros_like(other.rod_ecc), np.zeros_like(other.rod_length),
-            np.zeros(2), 0.0, np.zeros_like(other.ring_radial), np.zeros_like(other.ring_pitch),
-        )
+        return cls.zero(other._counts())
+
+    @property
+    def is_zero(self) -> bool:
+        """True when every error of the set is zero."""
+        return all(self.wg_profile.is_zero if f == PROFILE_FIELD else not np.any(getattr(self, f)) for f in ERROR_FIELDS)
+
+    def _counts(self):
+        """Stand-in design with this set's ``movable_teeth`` and ``ring_teeth`` (from its per-rod and
+        per-space arrays), for :func:`~swingdrive.te.layout.layout_of`."""
+        n = {}
+        for b in BLOCKS:
+            if b.size in ("rods", "spaces"):
+                n.setdefault(b.size, int(np.shape(getattr(self, b.field))[0]))
+        return SimpleNamespace(movable_teeth=n.get("rods", 0), ring_teeth=n.get("spaces", 0))
 
     # --- parameter vector ---------------------------------------------------------------
     def wg_orders(self) -> tuple[int, ...]:
@@ -119,85 +132,44 @@ class ErrorSet:
         if self.wg_profile.table_angle is not None:
             raise ConfigError("wg_profile: a measured table is not a finite parameter set; use constant/harmonics")
         orders = self.wg_orders() if wg_orders is None else tuple(wg_orders)
-        harm = {o: np.zeros(2) for o in orders}
+        lay = layout_of(self._counts(), orders)
+        harm = {o: np.zeros(2) for o in lay.wg_orders}
         for o, a, p in self.wg_profile.harmonics:
             if int(o) not in harm:
                 raise ConfigError(f"wg_profile: harmonic order {o} is not among the parameter orders {orders}")
             harm[int(o)] += a * np.array([math.cos(p), math.sin(p)])
-        parts = [self.wg_ecc, [self.wg_profile.constant]]
-        parts += [harm[o] for o in orders]
-        parts += [self.rod_ecc[:, 0], self.rod_ecc[:, 1], self.rod_length, self.ring_ecc, [self.ring_form],
-                  self.ring_radial, self.ring_pitch]
-        return np.concatenate([np.asarray(p, dtype=float).ravel() for p in parts])
+        values = {b.name: getattr(self, b.field) for b in BLOCKS if b.field != PROFILE_FIELD}
+        values["wg_profile_const"] = self.wg_profile.constant
+        values["wg_profile"] = np.array([harm[o] for o in lay.wg_orders]).reshape(-1, 2)
+        return lay.pack(values)
 
     @classmethod
     def from_vector(cls, design, vec, wg_orders=()) -> "ErrorSet":
-        vec = np.asarray(vec, dtype=float)
-        zb, zk = design.movable_teeth, design.ring_teeth
-        n = parameter_count(design, wg_orders)
-        if vec.shape != (n,):
-            raise ConfigError(f"parameter vector has shape {vec.shape}, expected ({n},)")
-        k = 0
-
-        def take(m):
-            nonlocal k
-            out = vec[k : k + m]
-            k += m
-            return out
-
-        wg_ecc = take(2).copy()
-        const = float(take(1)[0])
-        harmonics = []
-        for o in wg_orders:
-            c, s = take(2)
-            harmonics.append((int(o), math.hypot(c, s), math.atan2(s, c)))
-        rx, ry, dl = take(zb), take(zb), take(zb)
-        ring_ecc = take(2).copy()
-        form = float(take(1)[0])
-        radial, pitch = take(zk).copy(), take(zk).copy()
-        return cls(wg_ecc, WGProfileError(const, tuple(harmonics)), np.stack([rx, ry], -1), dl.copy(), ring_ecc, form, radial, pitch)
+        lay = layout_of(design, wg_orders)
+        v = lay.unpack(vec)
+        harmonics = tuple((o, math.hypot(c, s), math.atan2(s, c)) for o, (c, s) in zip(lay.wg_orders, v["wg_profile"]))
+        kw = {b.field: (float(v[b.name]) if v[b.name].ndim == 0 else v[b.name]) for b in BLOCKS if b.field != PROFILE_FIELD}
+        kw[PROFILE_FIELD] = WGProfileError(float(v["wg_profile_const"]), harmonics)
+        return cls(**kw)
 
 
-# Error groups (the paper's six types) -> ErrorSet fields.
-ERROR_GROUPS = {
-    "wg_profile": ("wg_profile",),
-    "wg_eccentricity": ("wg_ecc",),
-    "rod_eccentricity": ("rod_ecc",),
-    "rod_length": ("rod_length",),
-    "ring_eccentricity": ("ring_ecc",),
-    "ring_profile": ("ring_form", "ring_radial", "ring_pitch"),
-}
+# Error groups (the paper's six types, in the order of Wei 2020, Fig. 6a-f) -> ErrorSet fields.
+ERROR_GROUPS = {key: ERROR_TYPE[key].fields for key in PAPER_ORDER}
 
 
 def parameter_names(design, wg_orders=()) -> list[str]:
-    zb, zk = design.movable_teeth, design.ring_teeth
-    names = ["wg_ecc_x", "wg_ecc_y", "wg_profile_const"]
-    for o in wg_orders:
-        names += [f"wg_profile_cos[{o}]", f"wg_profile_sin[{o}]"]
-    names += [f"rod_ecc_x[{j}]" for j in range(zb)] + [f"rod_ecc_y[{j}]" for j in range(zb)]
-    names += [f"rod_length[{j}]" for j in range(zb)]
-    names += ["ring_ecc_x", "ring_ecc_y", "ring_form"]
-    names += [f"ring_radial[{k}]" for k in range(zk)] + [f"ring_pitch[{k}]" for k in range(zk)]
-    return names
+    """Name of every parameter of the vector (:class:`~swingdrive.te.layout.ParameterLayout`)."""
+    return list(layout_of(design, wg_orders).names)
 
 
 def parameter_count(design, wg_orders=()) -> int:
-    return 6 + 2 * len(tuple(wg_orders)) + 3 * design.movable_teeth + 2 * design.ring_teeth
+    """Length of the parameter vector."""
+    return layout_of(design, wg_orders).count
 
 
 def parameter_groups(design, wg_orders=()) -> list[str]:
     """The error group (one of :data:`ERROR_GROUPS`) of each parameter."""
-    out = []
-    for name in parameter_names(design, wg_orders):
-        base = name.split("[")[0]
-        out.append({
-            "wg_ecc_x": "wg_eccentricity", "wg_ecc_y": "wg_eccentricity", "wg_profile_const": "wg_profile",
-            "wg_profile_cos": "wg_profile", "wg_profile_sin": "wg_profile", "rod_ecc_x": "rod_eccentricity",
-            "rod_ecc_y": "rod_eccentricity", "rod_length": "rod_length", "ring_ecc_x": "ring_eccentricity",
-            "ring_ecc_y": "ring_eccentricity", "ring_form": "ring_profile", "ring_radial": "ring_profile",
-            "ring_pitch": "ring_profile",
-        }[base])
-    return out
+    return list(layout_of(design, wg_orders).groups)
 
 
 def paper_errors(design, group: str | None = None) -> ErrorSet:

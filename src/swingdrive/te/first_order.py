@@ -47,7 +47,8 @@ import numpy as np
 from swingdrive.constants import FIRST_ORDER_MODELS
 from swingdrive.geometry import dot, rotate, unit
 from swingdrive.kinematics import MeshState, mesh_state
-from swingdrive.te.errors import ErrorSet, parameter_count
+from swingdrive.te.errors import ErrorSet
+from swingdrive.te.layout import BLOCKS, ERROR_FIELDS, field_rule, layout_of
 
 DWELL_FRACTION = 0.15  # |OT| / max|OT| below which a tooth is "at a dwell": there 1/OT amplifies any
 # error more than ~7x its mid-stroke value, and the first-order models stop being meaningful.
@@ -104,37 +105,39 @@ class Coefficients:
     def evaluate(self, errors: ErrorSet) -> np.ndarray:
         """Per-tooth TE [rad], shape ``(n_phi, n_teeth)``, 0 at masked points."""
         t = self.state.teeth
-        te = dot(self.wg_ecc, errors.wg_ecc) + self.wg_profile * errors.wg_profile(self.psi)
-        te = te + dot(self.rod_ecc, errors.rod_ecc[t][None, :, :]) + self.rod_length * errors.rod_length[t][None, :]
-        te = te + dot(self.ring_ecc, errors.ring_ecc) + self.ring_form * errors.ring_form
-        te = te + self.ring_radial * errors.ring_radial[self.space] + self.ring_pitch * errors.ring_pitch[self.space]
+        at = {"one": lambda v: v, "rods": lambda v: v[t][None, ...], "spaces": lambda v: v[self.space],
+              "psi": lambda v: v(self.psi)}  # each error's value at tooth j, ring space k, WG body angle psi
+        te = None
+        for name in ERROR_FIELDS:  # the field's coefficient times its value (Coefficients docstring)
+            rule, vector = field_rule(name)
+            c, v = getattr(self, name), at[rule](getattr(errors, name))
+            term = dot(c, v) if vector else c * v
+            te = term if te is None else te + term
         return np.where(self.valid, te, 0.0)
 
     def matrix(self, design, wg_orders=()) -> np.ndarray:
         """Dense per-tooth influence tensor ``(n_phi, n_teeth, n_params)`` in the order of
-        :func:`swingdrive.te.errors.parameter_names`."""
+        :func:`swingdrive.te.errors.parameter_names` (:class:`~swingdrive.te.layout.ParameterLayout`)."""
         n_phi, n_t = self.valid.shape
-        zb, zk = design.movable_teeth, design.ring_teeth
-        out = np.zeros((n_phi, n_t, parameter_count(design, wg_orders)))
-        out[..., 0:2] = self.wg_ecc
-        out[..., 2] = self.wg_profile
-        k = 3
-        for order in wg_orders:
-            out[..., k] = self.wg_profile * np.cos(order * self.psi)
-            out[..., k + 1] = self.wg_profile * np.sin(order * self.psi)
-            k += 2
-        cols = np.arange(n_t)
-        teeth = self.state.teeth
-        out[:, cols, k + teeth] = self.rod_ecc[..., 0]
-        out[:, cols, k + zb + teeth] = self.rod_ecc[..., 1]
-        out[:, cols, k + 2 * zb + teeth] = self.rod_length
-        k += 3 * zb
-        out[..., k : k + 2] = self.ring_ecc
-        out[..., k + 2] = self.ring_form
-        k += 3
-        ii, jj = np.meshgrid(np.arange(n_phi), cols, indexing="ij")
-        np.add.at(out, (ii, jj, k + self.space), self.ring_radial)
-        np.add.at(out, (ii, jj, k + zk + self.space), self.ring_pitch)
+        lay = layout_of(design, wg_orders)
+        out = np.zeros((n_phi, n_t, lay.count))
+        tcols, teeth = np.arange(n_t), self.state.teeth
+        ii, jj = np.meshgrid(np.arange(n_phi), tcols, indexing="ij")
+        for b in BLOCKS:
+            c, cols = getattr(self, b.field), lay.columns(b.name)
+            if b.size == "one":  # every tooth sees the one value
+                out[..., cols[0]] = c
+            elif b.size == "rods" and b.vector:  # tooth j sees its own rod's error
+                for comp in range(2):
+                    out[:, tcols, cols[teeth, comp]] = c[..., comp]
+            elif b.size == "rods":
+                out[:, tcols, cols[teeth]] = c
+            elif b.size == "spaces":  # tooth j sees the error of the ring space it touches
+                np.add.at(out, (ii, jj, cols[self.space]), c)
+            else:  # WG harmonic order n: w_H(psi) = c_n cos(n psi) + s_n sin(n psi)
+                for i, order in enumerate(lay.wg_orders):
+                    out[..., cols[i, 0]] = c * np.cos(order * self.psi)
+                    out[..., cols[i, 1]] = c * np.sin(order * self.psi)
         return out * self.valid[..., None]
 
 
