@@ -264,25 +264,15 @@ def default_tolerance_spec(design) -> ToleranceSpec:
     ring's form, radial and pitch errors normal (three-sigma band), every cost factor 1. It is what
     an empty ``[tolerances]`` table means (:func:`swingdrive.config.tolerances_from_table`).
     """
-    col = {n: i for i, n in enumerate(parameter_names(design))}
-    zb, zk = design.movable_teeth, design.ring_teeth
+    from swingdrive.te.layout import ERROR_TYPES, layout_of
+
+    lay = layout_of(design)
     t, law = PAPER_ERROR_MM, "normal"
-
-    def item(group, name, law_, polar, cols):
-        return ToleranceItem(group, name, law_, polar, t, np.asarray(cols))
-
-    items = (
-        item("wg_eccentricity", "wg_eccentricity", "disc", True, [[col["wg_ecc_x"], col["wg_ecc_y"]]]),
-        item("wg_profile", "wg_profile.constant", law, False, [col["wg_profile_const"]]),
-        item("rod_eccentricity", "rod_eccentricity", "disc", True,
-             [[col[f"rod_ecc_x[{j}]"], col[f"rod_ecc_y[{j}]"]] for j in range(zb)]),
-        item("rod_length", "rod_length", law, False, [col[f"rod_length[{j}]"] for j in range(zb)]),
-        item("ring_eccentricity", "ring_eccentricity", "disc", True, [[col["ring_ecc_x"], col["ring_ecc_y"]]]),
-        item("ring_profile", "ring_profile.form", law, False, [col["ring_form"]]),
-        item("ring_profile", "ring_profile.radial", law, False, [col[f"ring_radial[{k}]"] for k in range(zk)]),
-        item("ring_profile", "ring_profile.pitch", law, False, [col[f"ring_pitch[{k}]"] for k in range(zk)]),
-    )
-    return ToleranceSpec(items, len(col), (), {key: 1.0 for key in ERROR_KEYS})
+    items = tuple(  # every block the shorthand {tolerance = t} of its type covers (the WG constant, not its harmonics)
+        ToleranceItem(et.key, et.key if len(et.blocks) == 1 else f"{et.key}.{b.part}",
+                      "disc" if et.kind == "polar" else law, b.vector, t, lay.columns(b.name))
+        for et in ERROR_TYPES for b in et.blocks if b.shorthand)
+    return ToleranceSpec(items, lay.count, (), {key: 1.0 for key in ERROR_KEYS})
 
 
 def tolerance_spec_of(tolerances, design) -> ToleranceSpec:

@@ -2,16 +2,19 @@
 
 What a tolerance means (normal three-sigma band, uniform band, position tolerance drawn over a
 disc) is stated in :mod:`swingdrive.analysis.tolerance`; this module checks the table and maps each
-entry onto the columns of the design's parameter vector.
+entry onto the columns of the design's parameter vector (:class:`swingdrive.te.layout.ParameterLayout`).
+The entries follow the registry :data:`swingdrive.te.layout.ERROR_TYPES`: a ``polar`` type (an
+eccentricity) is one position tolerance, a type of one scalar block one tolerance with its
+distribution, a type of several blocks one entry per part (``form``, ``radial``...) or the shorthand
+``tolerance`` for the parts it covers; a per-order block (the WG harmonics) a list of ``{order, ...}``.
 """
 
 from __future__ import annotations
 
-import numpy as np
-
 from swingdrive.analysis.tolerance import DISTRIBUTIONS, ToleranceItem, ToleranceSpec, default_tolerance_spec
 from swingdrive.exceptions import ConfigError
-from swingdrive.te.errors import ERROR_KEYS, PAPER_ERROR_MM, parameter_names
+from swingdrive.te.errors import PAPER_ERROR_MM
+from swingdrive.te.layout import ERROR_KEYS, ERROR_TYPES, layout_of
 from swingdrive.validation import as_table, check_keys, harmonic_entries, require_number
 
 DEFAULT_TOLERANCE_MM = PAPER_ERROR_MM  # the paper's study condition (Wei 2020, sect. 5): 0.006 mm each
@@ -23,16 +26,10 @@ DEFAULT_DISTRIBUTION = "normal"
 DEFAULT_COST = 1.0  # cost factor c_k [cost unit x mm]: all errors equally expensive unless told
 
 
-_SCALAR_PARTS = {"wg_profile": ("constant", "harmonics"), "ring_profile": ("form", "radial", "pitch")}
-
-
 _ENTRY_KEYS_SCALAR = ("tolerance", "distribution", "cost")
 
 
 _ENTRY_KEYS_ECC = ("tolerance", "cost")
-
-
-_ECCENTRICITIES = ("wg_eccentricity", "rod_eccentricity", "ring_eccentricity")
 
 
 # --- parsing [tolerances] -----------------------------------------------------------------------
@@ -61,14 +58,57 @@ def _cost(table, where):
 def default_tolerance_table() -> dict:
     """The paper's study condition (Wei 2020, sect. 5) as a ``[tolerances]`` table: 0.006 mm each."""
     t = DEFAULT_TOLERANCE_MM
-    return {
-        "wg_eccentricity": {"tolerance": t},
-        "wg_profile": {"tolerance": t, "distribution": DEFAULT_DISTRIBUTION},
-        "rod_eccentricity": {"tolerance": t},
-        "rod_length": {"tolerance": t, "distribution": DEFAULT_DISTRIBUTION},
-        "ring_eccentricity": {"tolerance": t},
-        "ring_profile": {"tolerance": t, "distribution": DEFAULT_DISTRIBUTION},
-    }
+    return {et.key: {"tolerance": t} if et.kind == "polar" else {"tolerance": t, "distribution": DEFAULT_DISTRIBUTION}
+            for et in ERROR_TYPES}
+
+
+def _table_wg_orders(table) -> tuple:
+    """The WG harmonic orders a ``[tolerances]`` table names: they lay out the parameter vector."""
+    wg_orders: list[int] = []
+    for et in ERROR_TYPES:
+        for b in et.blocks:
+            entry = table.get(et.key)
+            if b.size != "wg_orders" or not isinstance(entry, dict):
+                continue
+            for hw, _, order in harmonic_entries(entry.get(b.part, []), f"[tolerances].{et.key}.{b.part}"):
+                if order in wg_orders:
+                    raise ConfigError(f"{hw}.order={order}: given twice; one entry per harmonic order")
+                wg_orders.append(order)
+    return tuple(wg_orders)
+
+
+def _part_items(et, entry, where, lay) -> list:
+    """The items of a type of several blocks: one per part given (or the shorthand's parts)."""
+    parts = et.parts
+    if "tolerance" in entry:  # shorthand: one tolerance for every part it covers
+        check_keys(entry, _ENTRY_KEYS_SCALAR, where)
+        sub = {k: entry[k] for k in ("tolerance", "distribution") if k in entry}
+        entry = {b.part: sub for b in et.blocks if b.shorthand}
+    else:
+        check_keys(entry, parts + ("cost",), where)
+        if not any(p in entry for p in parts):
+            raise ConfigError(f"{where}: give 'tolerance' or at least one of {', '.join(parts)}")
+    items = []
+    for b in et.blocks:
+        if b.part not in entry:
+            continue
+        pw, cols = f"{where}.{b.part}", lay.columns(b.name)
+        if b.size == "wg_orders":  # a list of {order, tolerance, distribution}, one per harmonic order
+            harmonics = entry[b.part] or []
+            if not isinstance(harmonics, list):
+                raise ConfigError(f"{pw}={harmonics!r}: must be a list of tables")
+            for k, h in enumerate(harmonics):
+                hw = f"{pw}[{k}]"
+                check_keys(h, ("order", "tolerance", "distribution"), hw)
+                i = lay.wg_orders.index(h["order"])
+                items.append(ToleranceItem(et.key, f"{et.key}.{b.part}[{k}]", _distribution(h, hw), True,
+                                           _tolerance_value(h, hw), cols[i : i + 1]))
+        else:
+            part = as_table(entry[b.part], pw)
+            check_keys(part, ("tolerance", "distribution"), pw)
+            items.append(ToleranceItem(et.key, f"{et.key}.{b.part}", _distribution(part, pw), b.vector,
+                                       _tolerance_value(part, pw), cols))
+    return items
 
 
 def tolerances_from_table(table: dict | None, design) -> ToleranceSpec:
@@ -95,79 +135,23 @@ def tolerances_from_table(table: dict | None, design) -> ToleranceSpec:
     if not table:
         return default_tolerance_spec(design)
     check_keys(table, ERROR_KEYS, "[tolerances]")
-    # WG harmonic orders must be known to lay out the parameter vector
-    wg_orders: list[int] = []
-    wg = table.get("wg_profile")
-    if isinstance(wg, dict):
-        for hw, _, order in harmonic_entries(wg.get("harmonics", []), "[tolerances].wg_profile.harmonics"):
-            if order in wg_orders:
-                raise ConfigError(f"{hw}.order={order}: given twice; one entry per harmonic order")
-            wg_orders.append(order)
-    wg_orders = tuple(wg_orders)
-    names = parameter_names(design, wg_orders)
-    col = {n: i for i, n in enumerate(names)}
-    zb, zk = design.movable_teeth, design.ring_teeth
+    lay = layout_of(design, _table_wg_orders(table))
     items, costs = [], {}
-
-    def scalar_item(group, name, entry, where, cols):
-        entry = as_table(entry, where)
-        check_keys(entry, ("tolerance", "distribution"), where)
-        return ToleranceItem(group, name, _distribution(entry, where), False, _tolerance_value(entry, where), np.asarray(cols))
-
-    for key in ERROR_KEYS:
-        if key not in table:
+    for et in ERROR_TYPES:
+        if et.key not in table:
             continue
-        where = f"[tolerances].{key}"
-        entry = as_table(table[key], where)
-        costs[key] = _cost(entry, where)
-        if key in _ECCENTRICITIES:
+        where = f"[tolerances].{et.key}"
+        entry = as_table(table[et.key], where)
+        costs[et.key] = _cost(entry, where)
+        if et.kind == "polar":  # a position tolerance: the offset lies in a disc
             check_keys(entry, _ENTRY_KEYS_ECC, where)
             t = _tolerance_value(entry, where)
-            if key == "wg_eccentricity":
-                cols = [[col["wg_ecc_x"], col["wg_ecc_y"]]]
-            elif key == "ring_eccentricity":
-                cols = [[col["ring_ecc_x"], col["ring_ecc_y"]]]
-            else:
-                cols = [[col[f"rod_ecc_x[{j}]"], col[f"rod_ecc_y[{j}]"]] for j in range(zb)]
-            items.append(ToleranceItem(key, key, "disc", True, t, np.asarray(cols)))
-        elif key == "rod_length":
+            items.append(ToleranceItem(et.key, et.key, "disc", True, t, lay.columns(et.blocks[0].name)))
+        elif len(et.blocks) == 1:
             check_keys(entry, _ENTRY_KEYS_SCALAR, where)
-            items.append(ToleranceItem(key, key, _distribution(entry, where), False, _tolerance_value(entry, where),
-                                       np.array([col[f"rod_length[{j}]"] for j in range(zb)])))
+            b = et.blocks[0]
+            items.append(ToleranceItem(et.key, et.key, _distribution(entry, where), b.vector,
+                                       _tolerance_value(entry, where), lay.columns(b.name)))
         else:
-            parts = _SCALAR_PARTS[key]
-            if "tolerance" in entry:  # shorthand: one tolerance for every part
-                check_keys(entry, _ENTRY_KEYS_SCALAR, where)
-                if key == "wg_profile":
-                    entry = {"constant": {k: entry[k] for k in ("tolerance", "distribution") if k in entry}}
-                else:
-                    entry = {p: {k: entry[k] for k in ("tolerance", "distribution") if k in entry} for p in parts}
-            else:
-                check_keys(entry, parts + ("cost",), where)
-                if not any(p in entry for p in parts):
-                    raise ConfigError(f"{where}: give 'tolerance' or at least one of {', '.join(parts)}")
-            if key == "wg_profile":
-                if "constant" in entry:
-                    items.append(scalar_item(key, "wg_profile.constant", entry["constant"], f"{where}.constant",
-                                             [col["wg_profile_const"]]))
-                harmonics = entry.get("harmonics", []) or []
-                if not isinstance(harmonics, list):
-                    raise ConfigError(f"{where}.harmonics={harmonics!r}: must be a list of tables")
-                for k, h in enumerate(harmonics):
-                    hw = f"{where}.harmonics[{k}]"
-                    check_keys(h, ("order", "tolerance", "distribution"), hw)
-                    o = h["order"]
-                    items.append(ToleranceItem(key, f"wg_profile.harmonics[{k}]", _distribution(h, hw), True,
-                                               _tolerance_value(h, hw),
-                                               np.array([[col[f"wg_profile_cos[{o}]"], col[f"wg_profile_sin[{o}]"]]])))
-            else:
-                if "form" in entry:
-                    items.append(scalar_item(key, "ring_profile.form", entry["form"], f"{where}.form", [col["ring_form"]]))
-                if "radial" in entry:
-                    items.append(scalar_item(key, "ring_profile.radial", entry["radial"], f"{where}.radial",
-                                             [col[f"ring_radial[{k}]"] for k in range(zk)]))
-                if "pitch" in entry:
-                    items.append(scalar_item(key, "ring_profile.pitch", entry["pitch"], f"{where}.pitch",
-                                             [col[f"ring_pitch[{k}]"] for k in range(zk)]))
-    return ToleranceSpec(tuple(items), len(names), wg_orders, costs)
-
+            items += _part_items(et, entry, where, lay)
+    return ToleranceSpec(tuple(items), lay.count, lay.wg_orders, costs)

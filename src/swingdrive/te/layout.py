@@ -289,7 +289,7 @@ class ParameterLayout:
         if not b.vector:
             return idx
         n = self.items(b)
-        return idx.reshape(n, 2) if b.interleaved else idx.reshape(2, n).T
+        return idx.reshape(n, 2) if b.interleaved else np.ascontiguousarray(idx.reshape(2, n).T)
 
     def group_columns(self, group: str) -> np.ndarray:
         """Every column of error group ``group`` (an :data:`ERROR_TYPES` key), ascending."""
