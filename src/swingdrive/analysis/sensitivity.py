@@ -42,7 +42,7 @@ from swingdrive.analysis.tolerance import (
 )
 from swingdrive.exceptions import ConfigError
 from swingdrive.te.api import transmission_error
-from swingdrive.te.errors import ERROR_GROUPS, ERROR_KEYS, ErrorSet, paper_errors
+from swingdrive.te.errors import ERROR_KEYS, ErrorSet, paper_errors
 from swingdrive.validation import is_integer
 
 DEFAULT_RESAMPLES = 200  # bootstrap resamples of SALib's confidence intervals
@@ -105,18 +105,13 @@ def one_at_a_time(design, errors: ErrorSet | None = None, *, model: str = "paper
     rows = []
     for group in ERROR_KEYS:
         part = errors.only(group)
-        if _is_zero(part):
+        if part.is_zero:
             continue
         res = transmission_error(design, part, model=model, combine=combine, tooth=tooth, step_deg=step_deg)
         rows.append((group, res.max_abs(), res.peak_to_peak(), res))
     rows.sort(key=lambda r: -r[1])
     return OATResult(model, combine, [r[0] for r in rows], np.array([r[1] for r in rows]),
                      np.array([r[2] for r in rows]), {r[0]: r[3] for r in rows})
-
-
-def _is_zero(errors: ErrorSet) -> bool:
-    return errors.wg_profile.is_zero and all(
-        not np.any(getattr(errors, f)) for fields in ERROR_GROUPS.values() for f in fields if f != "wg_profile")
 
 
 @dataclass

@@ -1,7 +1,9 @@
 """The ``[errors]`` table: magnitudes in mm, phases in degrees, into a :class:`~swingdrive.te.errors.ErrorSet`.
 
-The table's keys are the six errors of Wei 2020, sect. 3 (:data:`swingdrive.te.errors.ERROR_KEYS`;
-the frames and signs are in :mod:`swingdrive.te.errors`). The phase of an eccentricity is the
+The table's keys are the six errors of Wei 2020, sect. 3, as the registry
+:data:`swingdrive.te.layout.ERROR_TYPES` lays them out (the frames and signs are in
+:mod:`swingdrive.te.errors`): a type of one block is one entry, a type of several a table of its
+parts (``form``, ``radial``, ``pitch``); a 2-vector block is an eccentricity ``{magnitude, phase_deg}``. The phase of an eccentricity is the
 direction of the offset vector in its frame. Every per-rod and per-space entry accepts one value
 for all or a list of exactly ``movable_teeth`` / ``ring_teeth`` values. A measured WG profile is a
 CSV file (body angle [deg], normal deviation [mm]) read here, so that :mod:`swingdrive.te` never
@@ -17,7 +19,8 @@ from pathlib import Path
 import numpy as np
 
 from swingdrive.exceptions import ConfigError, shown
-from swingdrive.te.errors import ERROR_KEYS, PAPER_ERROR_MM, PAPER_PHASE_DEG, ErrorSet, WGProfileError
+from swingdrive.te.errors import PAPER_ERROR_MM, PAPER_PHASE_DEG, ErrorSet, WGProfileError
+from swingdrive.te.layout import ERROR_KEYS, ERROR_TYPES, PROFILE_FIELD, layout_of
 from swingdrive.validation import as_table, check_keys, harmonic_entries, require_number
 
 ECC_KEYS = ("magnitude", "phase_deg")
@@ -119,33 +122,62 @@ def read_profile_table(path_text, where: str, base_dir: Path | None):
     return ang[order], data[order, 1]
 
 
+def _block_value(block, value, where: str, lay):
+    """One block's value from its entry: an eccentricity per item for a 2-vector block, else a number
+    [mm]; one value, or per rod / per space one for all or a list of one per item."""
+    parse = _eccentricity if block.vector else _number
+    if block.size == "one":
+        return parse(value, where)
+    return np.array(_per_item(value, lay.items(block), where, parse))
+
+
 def errors_from_table(table: dict | None, design, base_dir: Path | None = None) -> ErrorSet:
     """Parse an ``[errors]`` table (mm, degrees) into an :class:`ErrorSet` for ``design``."""
     table = dict(table or {})
     check_keys(table, ERROR_KEYS, "[errors]")
-    zb, zk = design.movable_teeth, design.ring_teeth
-    out = ErrorSet.zero(design)
+    lay = layout_of(design)
     kw = {}
-    if "wg_eccentricity" in table:
-        kw["wg_ecc"] = _eccentricity(table["wg_eccentricity"], "[errors].wg_eccentricity")
-    if "wg_profile" in table:
-        kw["wg_profile"] = _wg_profile(table["wg_profile"], "[errors].wg_profile", base_dir)
-    if "rod_eccentricity" in table:
-        kw["rod_ecc"] = np.array(_per_item(table["rod_eccentricity"], zb, "[errors].rod_eccentricity", _eccentricity))
-    if "rod_length" in table:
-        kw["rod_length"] = np.array(_per_item(table["rod_length"], zb, "[errors].rod_length", _number))
-    if "ring_eccentricity" in table:
-        kw["ring_ecc"] = _eccentricity(table["ring_eccentricity"], "[errors].ring_eccentricity")
-    if "ring_profile" in table:
-        rp = as_table(table["ring_profile"], "[errors].ring_profile")
-        check_keys(rp, ("form", "radial", "pitch"), "[errors].ring_profile")
-        if "form" in rp:
-            kw["ring_form"] = _number(rp["form"], "[errors].ring_profile.form")
-        if "radial" in rp:
-            kw["ring_radial"] = np.array(_per_item(rp["radial"], zk, "[errors].ring_profile.radial", _number))
-        if "pitch" in rp:
-            kw["ring_pitch"] = np.array(_per_item(rp["pitch"], zk, "[errors].ring_profile.pitch", _number))
-    return replace(out, **kw)
+    for et in ERROR_TYPES:
+        if et.key not in table:
+            continue
+        where = f"[errors].{et.key}"
+        if PROFILE_FIELD in et.fields:  # a function of the WG body angle: constant, harmonics, measured table
+            kw[PROFILE_FIELD] = _wg_profile(table[et.key], where, base_dir)
+        elif len(et.blocks) == 1:
+            kw[et.blocks[0].field] = _block_value(et.blocks[0], table[et.key], where, lay)
+        else:
+            parts = as_table(table[et.key], where)
+            check_keys(parts, et.parts, where)
+            for b in et.blocks:
+                if b.part in parts:
+                    kw[b.field] = _block_value(b, parts[b.part], f"{where}.{b.part}", lay)
+    return replace(ErrorSet.zero(design), **kw)
+
+
+def errors_to_table(errors: ErrorSet) -> dict:
+    """An :class:`ErrorSet` as an ``[errors]`` table (mm, degrees): what :func:`errors_from_table` reads back.
+
+    A measured WG profile table is not written (only its constant and harmonics).
+    """
+    def ecc(v):
+        return {"magnitude": float(np.hypot(*v)), "phase_deg": float(np.degrees(np.arctan2(v[1], v[0])))}
+
+    def value(block, v):
+        one = ecc if block.vector else float
+        return one(v) if block.size == "one" else [one(x) for x in v]
+
+    out = {}
+    for et in ERROR_TYPES:
+        if PROFILE_FIELD in et.fields:
+            wp = errors.wg_profile
+            out[et.key] = float(wp.constant) if not wp.harmonics else {
+                "constant": float(wp.constant),
+                "harmonics": [{"order": int(o), "amplitude": float(a), "phase_deg": math.degrees(p)} for o, a, p in wp.harmonics]}
+        elif len(et.blocks) == 1:
+            out[et.key] = value(et.blocks[0], getattr(errors, et.blocks[0].field))
+        else:
+            out[et.key] = {b.part: value(b, getattr(errors, b.field)) for b in et.blocks}
+    return out
 
 
 def paper_error_table() -> dict:

@@ -132,19 +132,9 @@ class Identification:
 
     def errors_table(self) -> dict:
         """The estimate as an ``[errors]`` table (mm, degrees) for a config file."""
-        e = self.error_set()
+        from swingdrive.config.errors import errors_to_table
 
-        def ecc(v):
-            return {"magnitude": float(np.hypot(*v)), "phase_deg": float(np.degrees(np.arctan2(v[1], v[0])))}
-
-        return {
-            "wg_eccentricity": ecc(e.wg_ecc),
-            "wg_profile": float(e.wg_profile.constant),
-            "rod_eccentricity": [ecc(v) for v in e.rod_ecc],
-            "rod_length": [float(v) for v in e.rod_length],
-            "ring_eccentricity": ecc(e.ring_ecc),
-            "ring_profile": {"form": float(e.ring_form), "radial": [float(v) for v in e.ring_radial], "pitch": [float(v) for v in e.ring_pitch]},
-        }
+        return errors_to_table(self.error_set())
 
     def eccentricities(self) -> list[dict]:
         """Magnitude [mm] and phase [deg] of every estimated eccentricity, with 1-sigma values."""

@@ -15,8 +15,9 @@ import numpy as np
 from swingdrive.constants import COMBINES, FIRST_ORDER_MODELS, LINEAR_COMBINES, MODELS, TE_STEP_DEG
 from swingdrive.exceptions import ConfigError
 from swingdrive.te.combine import combine_teeth
-from swingdrive.te.errors import ErrorSet, parameter_groups, parameter_names
+from swingdrive.te.errors import ErrorSet
 from swingdrive.te.first_order import first_order_coefficients
+from swingdrive.te.layout import layout_of
 from swingdrive.validation import check_choice, is_integer
 
 DEFAULT_STEP_DEG = TE_STEP_DEG  # WG step [deg]: 4320 points per ring revolution of the paper drive, which
@@ -251,5 +252,5 @@ def influence_matrix(design, wg_angle=None, *, model: str = "linear", combine: s
             per_arm = np.where(arm != 0, w / np.where(arm != 0, arm, 1.0), 0.0)
         coeffs = np.einsum("pt,ptk->pk", per_arm, gaps)
         valid = w.sum(axis=1) > 0
-    return Influence(model, combine, phi, coeffs, valid, parameter_names(design, wg_orders),
-                     parameter_groups(design, wg_orders), tuple(wg_orders), offset, torque)
+    lay = layout_of(design, wg_orders)
+    return Influence(model, combine, phi, coeffs, valid, list(lay.names), list(lay.groups), tuple(wg_orders), offset, torque)

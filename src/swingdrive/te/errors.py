@@ -182,9 +182,7 @@ def paper_errors(design, group: str | None = None) -> ErrorSet:
     """
     e, ph = PAPER_ERROR_MM, math.radians(PAPER_PHASE_DEG)
     ecc = e * np.array([math.cos(ph), math.sin(ph)])
-    zb, zk = design.movable_teeth, design.ring_teeth
-    full = ErrorSet(ecc, WGProfileError(constant=e), np.tile(ecc, (zb, 1)), np.full(zb, e), ecc.copy(), e,
-                    np.full(zk, e), np.full(zk, e))
+    lay = layout_of(design)  # every parameter e, every eccentricity (2-vector) e at phase ph; no WG harmonic
+    full = ErrorSet.from_vector(design, lay.pack({b.name: np.broadcast_to(ecc if b.vector else e, lay.shape(b))
+                                                  for b in BLOCKS}))
     return full if group is None else full.only(group)
-
-

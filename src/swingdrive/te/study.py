@@ -22,16 +22,9 @@ import numpy as np
 from swingdrive.constants import MC_STEP_DEG, MODELS, PAPER_STUDY_STEP_DEG
 from swingdrive.te.api import ring_revolution, transmission_error
 from swingdrive.te.errors import ERROR_GROUPS, PAPER_ERROR_MM, PAPER_PHASE_DEG, ErrorSet, paper_errors
+from swingdrive.te.layout import ERROR_TYPE, PAPER_ORDER
 
-GROUP_LABELS = {
-    "wg_profile": "WG tooth profile error (Fig. 6a)",
-    "wg_eccentricity": "WG eccentric error (Fig. 6b)",
-    "rod_eccentricity": "swing-rod eccentric error (Fig. 6c)",
-    "rod_length": "swing-rod length error (Fig. 6d)",
-    "ring_eccentricity": "ring gear eccentric error (Fig. 6e)",
-    "ring_profile": "ring gear tooth profile error (Fig. 6f)",
-    "combined": "comprehensive error (Fig. 6g)",
-}
+GROUP_LABELS = {**{key: ERROR_TYPE[key].label for key in PAPER_ORDER}, "combined": "comprehensive error (Fig. 6g)"}
 PAPER_CLAIMS = {
     "max_rod_length_deg": 0.037,
     "max_wg_eccentricity_deg": 0.018,
@@ -145,8 +138,8 @@ def paper_study(design=None, *, models=MODELS, combine: str = "single", step_deg
         order = sorted(by, key=by.get, reverse=True)
         study.ranking[m] = {
             "by_max_abs": order,
-            "eccentric": [g for g in order if g.endswith("eccentricity")],
-            "profile": [g for g in order if g in ("rod_length", "wg_profile", "ring_profile")],
+            "eccentric": [g for g in order if ERROR_TYPE[g].kind == "polar"],  # the paper's "eccentric errors"
+            "profile": [g for g in order if ERROR_TYPE[g].kind == "scalar"],  # its profile and length errors
         }
     for m in models:
         wg, ring = curves[("wg_eccentricity", m)], curves[("ring_eccentricity", m)]
