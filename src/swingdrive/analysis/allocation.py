@@ -212,25 +212,7 @@ def allocate(design, tolerances: ToleranceSpec | dict | None = None, *, spec_rad
         ``success`` is False when the budget cannot be met within the bounds (the tightest
         tolerances are then returned with their yield).
     """
-    _choice("metric", metric, ALLOC_METRICS)
-    if metric == "lost_motion":
-        if spec_rad is not None:
-            raise ConfigError("spec_rad: a TE budget is not used with metric='lost_motion'; give spec_lost_motion_arcmin")
-        if spec_lost_motion_arcmin is None:
-            raise ConfigError("spec_lost_motion_arcmin: required with metric='lost_motion' (a budget [arcmin])")
-        budget = require_number(spec_lost_motion_arcmin, "spec_lost_motion_arcmin", unit="arcmin", allow_negative=False)
-        if budget <= 0:
-            raise ConfigError(f"spec_lost_motion_arcmin={budget:g}: the lost-motion budget must be positive [arcmin]")
-        spec_rad = float("nan")
-    else:
-        if spec_lost_motion_arcmin is not None:
-            raise ConfigError("spec_lost_motion_arcmin: a lost-motion budget needs metric='lost_motion'")
-        if spec_rad is None:
-            raise ConfigError("spec_rad: required (the peak-to-peak TE budget [rad])")
-        spec_rad = require_number(spec_rad, "spec", unit="rad", allow_negative=False)
-        if spec_rad <= 0:
-            raise ConfigError(f"spec={spec_rad:g} rad: the peak-to-peak TE budget must be positive")
-        budget = spec_rad
+    spec_rad, budget = _check_budget(metric, spec_rad, spec_lost_motion_arcmin)
     if not is_real(yield_target) or not 0.0 < yield_target < 1.0:
         raise ConfigError(f"yield={yield_target!r}: must lie strictly between 0 and 1")
     samples = _check_samples(samples)
@@ -242,6 +224,64 @@ def allocate(design, tolerances: ToleranceSpec | dict | None = None, *, spec_rad
     if bounds_factor <= 1.0:
         raise ConfigError(f"bounds_factor={bounds_factor:g}: must be greater than 1")
     spec = tolerance_spec_of(tolerances, design)
+    groups, cost_f = _groups_and_costs(spec, costs)
+    c_vec = np.array([cost_f[g] for g in groups])
+    t0 = np.array([spec.group_tolerance(g) for g in groups])
+    margin, level = _design_level(yield_target, verify_samples)
+    quantile = _Quantile(design, spec, groups, level, metric, model=model, combine=combine, step_deg=step_deg, load=load,
+                         positions=positions, samples=samples, seed=seed)
+    homogeneous = metric == "peak_to_peak"
+    y, sol, cal_z = _optimise(quantile, t0, c_vec, budget, bounds_factor, homogeneous, seed, verify_samples)
+    t = np.exp(y)
+    q = quantile(t, draws=cal_z)
+    feasible = q <= budget * (1 + 1e-9)
+    predicted = float(np.mean(quantile(t, values=True) <= budget))
+    tol = {g: float(t[k]) for k, g in enumerate(groups)}
+    allocated = spec.with_group_tolerances(tol)
+    if homogeneous:
+        check = monte_carlo(design, allocated, samples=verify_samples, seed=seed + 2, model=model, combine=combine,
+                            step_deg=step_deg, orders=())
+        ver = check.yield_at(spec_rad)
+    else:
+        from swingdrive.analysis.load_tolerance import load_monte_carlo
+
+        check = load_monte_carlo(design, allocated, samples=verify_samples, seed=seed + 2, load=quantile.load, model=model,
+                                 positions=quantile.positions, spec_lost_motion_arcmin=budget)
+        ver = _wilson(int(np.count_nonzero(check.lost_motion_arcmin <= budget)), verify_samples, DEFAULT_CONFIDENCE)
+    converged = bool(sol.success)
+    msg = _message(sol, feasible, q, homogeneous, bounds_factor, level)
+    info = {"slsqp": {"converged": converged, "status": int(sol.status), "message": str(sol.message),
+                      "iterations": int(sol.nit), "ftol": FTOL, "maxiter": MAX_ITER}}
+    return AllocationResult(spec_rad, float(yield_target), tol, cost_f, _cost(c_vec, y), {g: float(v) for g, v in zip(groups, t0)},
+                            _cost(c_vec, np.log(t0)), predicted, ver["yield"], ver["ci"], verify_samples, allocated,
+                            bool(feasible), msg, quantile.evaluations, level, margin, converged, info, bounds_factor,
+                            metric, budget if metric == "lost_motion" else None)
+
+
+def _check_budget(metric, spec_rad, spec_lost_motion_arcmin):
+    """``(spec_rad, budget)``: the TE budget [rad] (NaN for lost motion) and the budget of the metric."""
+    _choice("metric", metric, ALLOC_METRICS)
+    if metric == "lost_motion":
+        if spec_rad is not None:
+            raise ConfigError("spec_rad: a TE budget is not used with metric='lost_motion'; give spec_lost_motion_arcmin")
+        if spec_lost_motion_arcmin is None:
+            raise ConfigError("spec_lost_motion_arcmin: required with metric='lost_motion' (a budget [arcmin])")
+        budget = require_number(spec_lost_motion_arcmin, "spec_lost_motion_arcmin", unit="arcmin", allow_negative=False)
+        if budget <= 0:
+            raise ConfigError(f"spec_lost_motion_arcmin={budget:g}: the lost-motion budget must be positive [arcmin]")
+        return float("nan"), budget
+    if spec_lost_motion_arcmin is not None:
+        raise ConfigError("spec_lost_motion_arcmin: a lost-motion budget needs metric='lost_motion'")
+    if spec_rad is None:
+        raise ConfigError("spec_rad: required (the peak-to-peak TE budget [rad])")
+    spec_rad = require_number(spec_rad, "spec", unit="rad", allow_negative=False)
+    if spec_rad <= 0:
+        raise ConfigError(f"spec={spec_rad:g} rad: the peak-to-peak TE budget must be positive")
+    return spec_rad, spec_rad
+
+
+def _groups_and_costs(spec: ToleranceSpec, costs: dict | None):
+    """The toleranced groups and their cost factors (the spec's, overridden by ``costs``)."""
     groups = list(spec.groups)
     if not groups:
         raise ConfigError("tolerances: every tolerance is 0, there is nothing to allocate")
@@ -253,10 +293,13 @@ def allocate(design, tolerances: ToleranceSpec | dict | None = None, *, spec_rad
         if c <= 0:
             raise ConfigError(f"costs[{g}]={c:g}: must be positive (the cost model is c / t)")
         cost_f[g] = c
-    c_vec = np.array([cost_f[g] for g in groups])
-    t0 = np.array([spec.group_tolerance(g) for g in groups])
+    return groups, cost_f
+
+
+def _design_level(yield_target: float, verify_samples: int):
+    """``(margin, level)``: the calibration margin and the quantile level the tolerances are designed for."""
     margin = calibration_margin(yield_target, verify_samples, verify_samples)
-    level = yield_target + margin  # the quantile level the tolerances are designed for
+    level = yield_target + margin
     if level > 1.0 - 1.0 / verify_samples:
         # smallest n with y + a / sqrt(n) + 1 / n <= 1, a = z sqrt(2 y (1 - y)): a quadratic in 1 / sqrt(n)
         a = _z() * math.sqrt(2 * yield_target * (1 - yield_target))
@@ -264,114 +307,111 @@ def allocate(design, tolerances: ToleranceSpec | dict | None = None, *, spec_rad
         raise ConfigError(f"verify_samples={verify_samples}: too few to verify yield={yield_target:g} with "
                           f"{100 * VERIFY_CONFIDENCE:g} % confidence (the calibration margin {margin:.3g} leaves no room "
                           f"below 1); use at least about {need}")
+    return margin, level
 
-    # fixed draws (common random numbers) and the unscaled evaluator in the draw layout
-    cols = spec.draw_columns
-    unit_scale = spec.scale()[cols]  # entry tolerances at the starting point
-    group_of_col = np.array([_group_of(spec, c) for c in cols])
-    ref = {g: spec.group_tolerance(g) for g in groups}
-    evaluations = [0]
-    if metric == "lost_motion":
-        from swingdrive.analysis.load_tolerance import CHUNK_ROWS, DEFAULT_POSITIONS, LoadedEvaluator
-        from swingdrive.load import LoadSpec
 
-        load = LoadSpec() if load is None else load
-        positions = DEFAULT_POSITIONS if positions is None else positions
-        ev = LoadedEvaluator(design, spec, load=load, model=model, positions=positions)
-        n_par = spec.scale().size
-        chunk = max(1, CHUNK_ROWS // positions)
+class _Quantile:
+    """The ``level``-quantile of the metric over fixed draws (common random numbers) as a function of the
+    group tolerances ``t`` [mm]; every call is counted in :attr:`evaluations`."""
 
-        def _draws(seed_):
-            z_ = np.zeros((samples_of[seed_], n_par))
-            z_[:, cols] = draw_assemblies(spec, seed_, 0, samples_of[seed_], layout="draws")
-            return z_
+    def __init__(self, design, spec, groups, level, metric, *, model, combine, step_deg, load, positions, samples, seed):
+        self.spec, self.groups, self.level = spec, groups, level
+        self.cols = spec.draw_columns  # the draw layout of the unscaled evaluator
+        self.unit_scale = spec.scale()[self.cols]  # entry tolerances at the starting point
+        self.group_of_col = np.array([_group_of(spec, c) for c in self.cols])
+        self.ref = {g: spec.group_tolerance(g) for g in groups}
+        self.evaluations = 0
+        self.lost_motion = metric == "lost_motion"
+        self.load, self.positions = load, positions
+        if self.lost_motion:
+            from swingdrive.analysis.load_tolerance import CHUNK_ROWS, DEFAULT_POSITIONS, LoadedEvaluator
+            from swingdrive.load import LoadSpec
 
-        samples_of = {seed: samples, seed + 1: verify_samples}
-        z = _draws(seed)
+            self.load = LoadSpec() if load is None else load
+            self.positions = DEFAULT_POSITIONS if positions is None else positions
+            self.ev = LoadedEvaluator(design, spec, load=self.load, model=model, positions=self.positions)
+            self.n_par = spec.scale().size
+            self.chunk = max(1, CHUNK_ROWS // self.positions)
+        else:
+            self.base = linear_te(design, None, model=model, combine=combine, orders=(), wg_orders=spec.wg_orders,
+                                  step_deg=step_deg)
+        self.z = self.draws(seed, samples)
 
-        def metric_values(s, draws):
-            sf = np.zeros(n_par)
-            sf[cols] = s
-            return np.concatenate([ev.figures(draws[a:a + chunk] * sf, lost_motion_only=True)["lm"]
-                                   for a in range(0, draws.shape[0], chunk)])
-    else:
-        base = linear_te(design, None, model=model, combine=combine, orders=(), wg_orders=spec.wg_orders,
-                         step_deg=step_deg)
-        z = draw_assemblies(spec, seed, 0, samples, layout="draws")
+    def draws(self, seed: int, samples: int) -> np.ndarray:
+        """Standardised draws of ``samples`` assemblies from seed ``seed``, laid out for :meth:`values`."""
+        z = draw_assemblies(self.spec, seed, 0, samples, layout="draws")
+        if not self.lost_motion:
+            return z
+        full = np.zeros((samples, self.n_par))
+        full[:, self.cols] = z
+        return full
 
-        def metric_values(s, draws):
-            return base.scaled(s, rows=cols).metrics(draws)["peak_to_peak"]
+    def values(self, s, draws) -> np.ndarray:
+        """The metric of each assembly of ``draws`` with the draw-column scales ``s`` [mm]."""
+        if not self.lost_motion:
+            return self.base.scaled(s, rows=self.cols).metrics(draws)["peak_to_peak"]
+        sf = np.zeros(self.n_par)
+        sf[self.cols] = s
+        return np.concatenate([self.ev.figures(draws[a:a + self.chunk] * sf, lost_motion_only=True)["lm"]
+                               for a in range(0, draws.shape[0], self.chunk)])
 
-    def quantile_p2p(t, values=False, draws=None):
-        factors = {g: t[k] / ref[g] for k, g in enumerate(groups)}
-        s = unit_scale * np.array([factors.get(g, 1.0) for g in group_of_col])
-        evaluations[0] += 1
-        v = metric_values(s, z if draws is None else draws)
-        return v if values else float(np.quantile(v, level))
+    def __call__(self, t, values=False, draws=None):
+        factors = {g: t[k] / self.ref[g] for k, g in enumerate(self.groups)}
+        s = self.unit_scale * np.array([factors.get(g, 1.0) for g in self.group_of_col])
+        self.evaluations += 1
+        v = self.values(s, self.z if draws is None else draws)
+        return v if values else float(np.quantile(v, self.level))
 
+
+def _cost(c_vec, y) -> float:
+    """``sum c_k / t_k`` at ``y = log t``."""
+    return float(np.sum(c_vec * np.exp(-y)))
+
+
+def _optimise(quantile: _Quantile, t0, c_vec, budget, bounds_factor, homogeneous, seed, verify_samples):
+    """SLSQP in ``log t`` from the drawing's tolerances scaled onto the budget, landed on the constraint and
+    calibrated on an independent sample (module docstring). Returns ``(log t, SLSQP result, calibration draws)``."""
     lo, hi = np.log(t0 / bounds_factor), np.log(t0 * bounds_factor)
-    homogeneous = metric == "peak_to_peak"
     if homogeneous:
-        q0 = quantile_p2p(t0)
+        q0 = quantile(t0)
         # homogeneity: scaling every tolerance by s scales every peak-to-peak by s
-        y_start = np.clip(np.log(t0 * spec_rad / q0), lo, hi)
+        y_start = np.clip(np.log(t0 * budget / q0), lo, hi)
     else:
-        y_start = _rescale_root(np.log(t0), quantile_p2p, budget, lo, hi)
+        y_start = _rescale_root(np.log(t0), quantile, budget, lo, hi)
     log_spec = math.log(budget)
-
-    def cost(y):
-        return float(np.sum(c_vec * np.exp(-y)))
 
     def cost_grad(y):
         return -c_vec * np.exp(-y)
 
     def constraint(y):  # >= 0 when the design yield is met
-        return np.array([log_spec - math.log(quantile_p2p(np.exp(y)))])
+        return np.array([log_spec - math.log(quantile(np.exp(y)))])
 
-    scale0 = cost(np.log(t0))  # the objective is normalised so that SLSQP's ftol is relative
-    sol = optimize.minimize(lambda y: cost(y) / scale0, y_start, jac=lambda y: cost_grad(y) / scale0,
+    scale0 = _cost(c_vec, np.log(t0))  # the objective is normalised so that SLSQP's ftol is relative
+    sol = optimize.minimize(lambda y: _cost(c_vec, y) / scale0, y_start, jac=lambda y: cost_grad(y) / scale0,
                             method="SLSQP", bounds=list(zip(lo, hi)), constraints=[{"type": "ineq", "fun": constraint}],
                             options={"maxiter": MAX_ITER, "eps": FD_STEP, "ftol": FTOL})
     y = np.clip(sol.x, lo, hi)
     rescale = _rescale if homogeneous else _rescale_root
     # land on the constraint: rescale (homogeneity, or a root search), clipped to the bounds
-    y = rescale(y, quantile_p2p, budget, lo, hi)
+    y = rescale(y, quantile, budget, lo, hi)
     # calibrate the overall scale on an independent, larger sample: the optimum is tuned to its own
     # sample and would fall a little short on new drives (a winner's curse of ~1 % in yield)
-    cal_z = draw_assemblies(spec, seed + 1, 0, verify_samples, layout="draws") if homogeneous else _draws(seed + 1)
-    y = rescale(y, lambda t, values=False: quantile_p2p(t, values, cal_z), budget, lo, hi)
-    t = np.exp(y)
-    q = quantile_p2p(t, draws=cal_z)
-    feasible = q <= budget * (1 + 1e-9)
-    predicted = float(np.mean(quantile_p2p(t, values=True) <= budget))
-    tol = {g: float(t[k]) for k, g in enumerate(groups)}
-    allocated = spec.with_group_tolerances(tol)
-    if homogeneous:
-        check = monte_carlo(design, allocated, samples=verify_samples, seed=seed + 2, model=model, combine=combine,
-                            step_deg=step_deg, orders=())
-        ver = check.yield_at(spec_rad)
-    else:
-        from swingdrive.analysis.load_tolerance import load_monte_carlo
+    cal_z = quantile.draws(seed + 1, verify_samples)
+    y = rescale(y, lambda t, values=False: quantile(t, values, cal_z), budget, lo, hi)
+    return y, sol, cal_z
 
-        check = load_monte_carlo(design, allocated, samples=verify_samples, seed=seed + 2, load=load, model=model,
-                                 positions=positions, spec_lost_motion_arcmin=budget)
-        ver = _wilson(int(np.count_nonzero(check.lost_motion_arcmin <= budget)), verify_samples, DEFAULT_CONFIDENCE)
+
+def _message(sol, feasible, q, homogeneous, bounds_factor, level) -> str:
+    """How SLSQP stopped and whether the budget is met."""
     converged = bool(sol.success)
     how = (f"SLSQP converged in {sol.nit} iterations (cost change < {100 * FTOL:g} %)" if converged else
            f"SLSQP did not converge ({sol.message}, status {sol.status}, {sol.nit} iterations): the tolerances "
            f"meet the budget, a cheaper allocation may exist")
     if not feasible:
         got = f"{math.degrees(q) * 3600:.4g} arcsec" if homogeneous else f"{q:.4g} arcmin"
-        msg = (f"the budget cannot be met within bounds_factor={bounds_factor:g}: at the tightest tolerances the "
-               f"{level:.4g}-quantile of {'peak-to-peak' if homogeneous else 'lost motion'} is {got}")
-    else:
-        msg = ("optimum found; " if converged else "") + how
-    info = {"slsqp": {"converged": converged, "status": int(sol.status), "message": str(sol.message),
-                      "iterations": int(sol.nit), "ftol": FTOL, "maxiter": MAX_ITER}}
-    return AllocationResult(spec_rad, float(yield_target), tol, cost_f, cost(y), {g: float(v) for g, v in zip(groups, t0)},
-                            cost(np.log(t0)), predicted, ver["yield"], ver["ci"], verify_samples, allocated,
-                            bool(feasible), msg, evaluations[0], level, margin, converged, info, bounds_factor,
-                            metric, budget if metric == "lost_motion" else None)
+        return (f"the budget cannot be met within bounds_factor={bounds_factor:g}: at the tightest tolerances the "
+                f"{level:.4g}-quantile of {'peak-to-peak' if homogeneous else 'lost motion'} is {got}")
+    return ("optimum found; " if converged else "") + how
 
 
 def _z() -> float:

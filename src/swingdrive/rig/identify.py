@@ -49,6 +49,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from swingdrive.exceptions import ConfigError
+from swingdrive.te.layout import ERROR_KEYS, PAPER_ORDER, layout_of
 from swingdrive.validation import is_real
 
 PRIOR_MM = 0.01  # prior scale of every error [mm]: the errors of a machined drive are micrometres
@@ -121,13 +122,12 @@ class Identification:
         without first-order influence are zero.
         """
         from swingdrive.te import ErrorSet
-        from swingdrive.te.errors import parameter_names
 
-        full = parameter_names(self.design)
-        vec = np.zeros(len(full))
+        column = {name: k for k, name in enumerate(layout_of(self.design).names)}
+        vec = np.zeros(len(column))
         for name, value in self.base_estimate().items():
-            if name in full:
-                vec[full.index(name)] = value
+            if name in column:  # te_offset is no error
+                vec[column[name]] = value
         return ErrorSet.from_vector(self.design, vec)
 
     def errors_table(self) -> dict:
@@ -138,11 +138,15 @@ class Identification:
 
     def eccentricities(self) -> list[dict]:
         """Magnitude [mm] and phase [deg] of every estimated eccentricity, with 1-sigma values."""
+        lay = layout_of(self.design)
+        base = lay.names
+        # (y name, name) of each eccentricity's x name; merged combinations have no magnitude and phase of their own
+        pairs = {base[cx]: (base[cy], name) for name, cx, cy in lay.positions()}
         out = []
         for k, name in enumerate(self.names):
-            if "_x" not in name or "+" in name or "-" in name:
-                continue  # merged combinations have no magnitude and phase of their own
-            yname = name.replace("_x", "_y")
+            if name not in pairs:
+                continue
+            yname, ename = pairs[name]
             if yname not in self.names:
                 continue
             j = self.names.index(yname)
@@ -156,7 +160,7 @@ class Identification:
             else:
                 s_mag, s_ph = math.hypot(sx, sy), 180.0
             out.append({
-                "name": name.replace("_x", ""), "magnitude_mm": mag, "magnitude_sigma_mm": s_mag,
+                "name": ename, "magnitude_mm": mag, "magnitude_sigma_mm": s_mag,
                 "phase_deg": ph, "phase_sigma_deg": min(s_ph, 180.0),
                 "identifiable": bool(self.identifiable[k] and self.identifiable[j]),
             })
@@ -321,8 +325,73 @@ def identify_errors(analysis, design, *, groups=None, prior_mm: float = PRIOR_MM
     -------
     Identification
     """
-    from swingdrive.te import ERROR_GROUPS, influence_matrix
+    groups = _check_inputs(analysis, design, groups, prior_mm, regularization, input_accuracy_arcsec,
+                           output_accuracy_arcsec)
+    y, theta, factor = _block_means(analysis, max_points)
+    J, offset, base_names, base_groups = _model_columns(analysis, design, theta, model, combine, groups)
+    prob = _order_domain(analysis, design, y, J, offset, factor, input_accuracy_arcsec, output_accuracy_arcsec,
+                         encoder_harmonics)
+    y = prob.y
+    prior_full = np.full(len(base_names), float(prior_mm))
+    prior_full[-1] = math.radians(OFFSET_PRIOR_DEG)
+    norms = np.linalg.norm(prob.Jw, axis=0)
+    dead = norms < NO_INFLUENCE * norms.max()
+    # Parameters whose influence columns are parallel act only through one combination (e.g. rods
+    # j and j + Zb/2 of a two-lobe WG are always in the same phase): merge them into that combination.
+    T, names, pgroups = _merge_parallel(prob.Jw, norms, dead, base_names, base_groups)
+    Jw = prob.Jw @ T if T.shape[1] else np.zeros((prob.yw.size, 0))
+    # prior of a merged parameter q = sum c_k p_k: variance sum c_k^2 prior_k^2
+    C = _combination_coefficients(T)
+    prior = np.sqrt((C**2) @ (prior_full**2))
+    G = Jw.T @ Jw
+    g_max = float(np.linalg.eigvalsh(G).max())
+    if regularization is not None:
+        Lam = np.full(len(names), regularization * g_max)
+        prior = 1.0 / np.sqrt(Lam)
+    else:
+        Lam = 1.0 / prior**2
+    lam_rel = float(np.median(Lam[:-1]) / g_max) if len(names) > 1 else float("nan")
+    fit = _fit_with_measured_noise(Jw, prob, Lam)
+    sigma = np.sqrt(np.diag(fit.cov))
+    res_diag = np.diag(fit.R).copy()
+    sv, weak = _weak_directions(fit.Jw * prior[None, :], names)
+    n = y.size
+    fitted = np.fft.irfft(np.fft.rfft((J @ T) @ fit.p) * np.concatenate([prob.gain, np.ones(n // 2 + 1 - prob.gain.size)]), n=n)
+    fitted -= fitted.mean()
+    y0 = y - y.mean()
+    tr = None if truth is None else np.asarray(truth, float)
+    return Identification(
+        names=names,
+        groups=pgroups,
+        estimate=fit.p,
+        sigma=sigma,
+        resolution=res_diag,
+        identifiable=res_diag >= RESOLUTION_LIMIT,
+        no_influence=[base_names[k] for k in np.flatnonzero(dead)],
+        unidentifiable=weak,
+        singular_values=sv,
+        chi2_reduced=fit.chi2,
+        noise_scale=math.sqrt(fit.noise_scale),
+        residual_rms_deg=float(np.degrees(np.sqrt(np.mean((y0 - fitted) ** 2)))),
+        data_rms_deg=float(np.degrees(np.sqrt(np.mean(y0 * y0)))),
+        n_points=n,
+        n_orders=int(np.flatnonzero(prob.use)[-1]) if prob.use.any() else 0,
+        prior_mm=float(prior_mm),
+        regularization=lam_rel,
+        model=model,
+        combine=combine,
+        design=design,
+        truth=None if tr is None else _combination_coefficients(T) @ tr,
+        expansion=T,
+        base_names=base_names,
+        notes=_notes(groups, fit.noise_scale),
+        fitted_te_deg=np.degrees(fitted),
+        angle_deg=np.degrees(theta),
+    )
 
+
+def _check_inputs(analysis, design, groups, prior_mm, regularization, input_accuracy_arcsec, output_accuracy_arcsec):
+    """Check the options of :func:`identify_errors`; returns ``groups`` (None: every group)."""
     if abs(analysis.signed_ratio - design.signed_ratio) > 1e-12:
         raise ConfigError(f"design: signed ratio {design.signed_ratio:g} differs from the analysis' {analysis.signed_ratio:g}")
     if not (isinstance(prior_mm, (int, float)) and math.isfinite(prior_mm) and prior_mm > 0):
@@ -336,8 +405,14 @@ def identify_errors(analysis, design, *, groups=None, prior_mm: float = PRIOR_MM
         raise ConfigError(f"regularization={regularization!r}: must be a positive number")
     if groups is not None:
         for g in groups:
-            if g not in ERROR_GROUPS:
-                raise ConfigError(f"groups: unknown error group {g!r}; choose from {', '.join(ERROR_GROUPS)}")
+            if g not in ERROR_KEYS:
+                raise ConfigError(f"groups: unknown error group {g!r}; choose from {', '.join(PAPER_ORDER)}")
+    return groups
+
+
+def _block_means(analysis, max_points):
+    """The synchronous average [rad] and its output angles [rad], block-averaged by a power of 2 ``factor``
+    to at most ``max_points`` points."""
     y = np.radians(np.asarray(analysis.sync_te_deg, float))
     theta = np.radians(np.asarray(analysis.angle_deg, float))
     P = y.size
@@ -347,25 +422,55 @@ def identify_errors(analysis, design, *, groups=None, prior_mm: float = PRIOR_MM
     if factor > 1:
         y = y.reshape(-1, factor).mean(axis=1)
         theta = theta.reshape(-1, factor).mean(axis=1)
-    n = y.size
+    return y, theta, factor
+
+
+def _model_columns(analysis, design, theta, model, combine, groups):
+    """Influence columns [rad/mm] of the estimated groups' parameters at ``theta``, then the zero offset's
+    column (ones); the loaded drive's error-free TE (``offset``, or zeros); base names and groups."""
+    from swingdrive.te import influence_matrix
+
+    n = theta.size
     inf = influence_matrix(design, theta * design.signed_ratio, model=model, combine=combine)
     J = np.asarray(inf.coeffs, float)
+    period = 2 * np.pi * analysis.period_revs
     if not np.all(inf.valid):
         ok = np.asarray(inf.valid, bool)
         if ok.sum() < 4:
             raise ConfigError(f"model={model!r}, combine={combine!r}: the influence coefficients are invalid almost everywhere")
-        period = 2 * np.pi * analysis.period_revs
         J = np.stack([np.interp(theta, theta[ok], J[ok, k], period=period) for k in range(J.shape[1])], axis=1)
     offset = np.zeros(n) if inf.offset is None else np.asarray(inf.offset, float)
     if inf.offset is not None and not np.all(inf.valid):
         ok = np.asarray(inf.valid, bool)
-        offset = np.interp(theta, theta[ok], offset[ok], period=2 * np.pi * analysis.period_revs)
+        offset = np.interp(theta, theta[ok], offset[ok], period=period)
     names, pgroups = list(inf.names), list(inf.groups)
     keep = [k for k, g in enumerate(pgroups) if groups is None or g in groups]
-    J = J[:, keep]
     base_names = [names[k] for k in keep] + ["te_offset"]
     base_groups = [pgroups[k] for k in keep] + ["offset"]
-    J = np.concatenate([J, np.ones((n, 1))], axis=1)
+    J = np.concatenate([J[:, keep], np.ones((n, 1))], axis=1)
+    return J, (None if inf.offset is None else offset), base_names, base_groups
+
+
+@dataclass
+class _OrderProblem:
+    """The fit in the order domain: Fourier rows of the orders used, weighted by ``w = 1 / sqrt(var)``."""
+
+    y: np.ndarray  # the average with the loaded drive's error-free TE removed [rad]
+    Jw: np.ndarray  # weighted model rows
+    yw: np.ndarray  # weighted data rows
+    w: np.ndarray
+    var: np.ndarray  # variance of each row: white noise + encoder errors [rad^2]
+    white_rows: np.ndarray  # the white part of var
+    gain: np.ndarray  # resampling and block-mean gain of each order
+    use: np.ndarray  # orders used
+
+
+def _order_domain(analysis, design, y, J, offset, factor, input_accuracy_arcsec, output_accuracy_arcsec,
+                  encoder_harmonics) -> _OrderProblem:
+    """Model and data as real Fourier coefficients, filtered as the measurement is, with the variance of
+    each coefficient (module docstring: why in the order domain)."""
+    n = y.size
+    P = n * factor
     kmax = n // 2 - 1
     JF = _real_fourier(J, kmax)
     # the measured average is the TE filtered by the resampling (RigAnalysis.resampling_response):
@@ -381,7 +486,7 @@ def identify_errors(analysis, design, *, groups=None, prior_mm: float = PRIOR_MM
     # load torque (its wind-up and its mesh-stiffness ripple, ~2" on the paper's rig at 20 N·m). It is no
     # error of this drive: take it, filtered as the measurement is, from the data before the fit (left in,
     # its ripple on the mesh orders would be fitted as ring and rod errors)
-    if inf.offset is not None:
+    if offset is not None:
         offset = offset - offset.mean()  # its mean trades against the zero offset c anyway
         y = y - np.fft.irfft(np.fft.rfft(offset) * np.concatenate([gain, np.ones(n // 2 + 1 - gain.size)]), n=n)
     yF = _real_fourier(y[:, None], kmax)[:, 0]
@@ -403,36 +508,32 @@ def identify_errors(analysis, design, *, groups=None, prior_mm: float = PRIOR_MM
     var = np.concatenate([var_k[:1], var_k[1:], var_k[1:]])
     JF, yF, var = JF[use_rows], yF[use_rows], var[use_rows]
     w = 1.0 / np.sqrt(var)
-    Jw_full = JF * w[:, None]
-    yw = yF * w
-    prior_full = np.full(len(base_names), float(prior_mm))
-    prior_full[-1] = math.radians(OFFSET_PRIOR_DEG)
-    norms = np.linalg.norm(Jw_full, axis=0)
-    dead = norms < NO_INFLUENCE * norms.max()
-    # Parameters whose influence columns are parallel act only through one combination (e.g. rods
-    # j and j + Zb/2 of a two-lobe WG are always in the same phase): merge them into that combination.
-    T, names, pgroups = _merge_parallel(Jw_full, norms, dead, base_names, base_groups)
-    Jw = Jw_full @ T if T.shape[1] else np.zeros((yw.size, 0))
-    # prior of a merged parameter q = sum c_k p_k: variance sum c_k^2 prior_k^2
-    C = _combination_coefficients(T)
-    prior = np.sqrt((C**2) @ (prior_full**2))
-    G = Jw.T @ Jw
-    g_max = float(np.linalg.eigvalsh(G).max())
-    if regularization is not None:
-        Lam = np.full(len(names), regularization * g_max)
-        prior = 1.0 / np.sqrt(Lam)
-    else:
-        Lam = 1.0 / prior**2
-    lam_rel = float(np.median(Lam[:-1]) / g_max) if len(names) > 1 else float("nan")
-    # The white part of the residual is measured, not assumed: the non-synchronous noise sets a
-    # floor, and model mismatch (the data obey the exact geometry, the fit is first order) adds to
-    # it. Scale the white variance until the reduced chi-square is 1 (never below the noise floor);
-    # the encoder terms keep their rated size.
     white_rows = np.concatenate([white_k[:1], white_k[1:], white_k[1:]])[use_rows]
-    enc_rows = var - white_rows
+    return _OrderProblem(y, JF * w[:, None], yF * w, w, var, white_rows, gain, use)
+
+
+@dataclass
+class _Fit:
+    p: np.ndarray
+    cov: np.ndarray
+    R: np.ndarray
+    Jw: np.ndarray  # model rows weighted with the measured noise
+    chi2: float
+    noise_scale: float
+
+
+def _fit_with_measured_noise(Jw, prob: _OrderProblem, Lam) -> _Fit:
+    """Regularised least squares with the white part of the residual measured, not assumed.
+
+    The non-synchronous noise sets a floor, and model mismatch (the data obey the exact geometry, the
+    fit is first order) adds to it. The white variance is scaled until the reduced chi-square is 1
+    (never below the noise floor); the encoder terms keep their rated size.
+    """
+    w, yw = prob.w, prob.yw
+    enc_rows = prob.var - prob.white_rows
     noise_scale = 1.0
     for _ in range(MAX_NOISE_ITERATIONS):
-        wk = 1.0 / np.sqrt(noise_scale * white_rows + enc_rows)
+        wk = 1.0 / np.sqrt(noise_scale * prob.white_rows + enc_rows)
         Jw_s = Jw * (wk / w)[:, None]
         yw_s = yw * (wk / w)
         G = Jw_s.T @ Jw_s
@@ -446,13 +547,12 @@ def identify_errors(analysis, design, *, groups=None, prior_mm: float = PRIOR_MM
         if abs(chi2 - 1.0) < 0.02 or (chi2 < 1.0 and noise_scale == 1.0):
             break
         noise_scale = max(1.0, noise_scale * chi2)
-    Jw = Jw_s
-    cov = Ainv
-    sigma = np.sqrt(np.diag(cov))
-    res_diag = np.diag(R).copy()
-    identifiable = res_diag >= RESOLUTION_LIMIT
-    # directions the data cannot separate: singular values of the prior-scaled whitened problem below 1
-    Z = Jw * prior[None, :]
+    return _Fit(p, Ainv, R, Jw_s, chi2, noise_scale)
+
+
+def _weak_directions(Z, names):
+    """Singular values of the prior-scaled whitened problem ``Z`` and the directions below
+    :data:`WEAK_SINGULAR` (below 1: the data cannot separate them)."""
     _, sv, Vt = np.linalg.svd(Z, full_matrices=False)
     weak = []
     for k in (np.flatnonzero(sv < WEAK_SINGULAR)[::-1][:MAX_DIRECTIONS] if sv.size else []):
@@ -465,14 +565,13 @@ def identify_errors(analysis, design, *, groups=None, prior_mm: float = PRIOR_MM
     if n_weak > MAX_DIRECTIONS:
         weak.append({"kind": "more", "singular_value": float("nan"),
                      "description": f"... and {n_weak - MAX_DIRECTIONS} more weak directions"})
-    J = J @ T
-    fitted = np.fft.irfft(np.fft.rfft(J @ p) * np.concatenate([gain, np.ones(n // 2 + 1 - gain.size)]), n=n)
-    fitted -= fitted.mean()
-    y0 = y - y.mean()
-    tr = None if truth is None else np.asarray(truth, float)
+    return sv, weak
+
+
+def _notes(groups, noise_scale) -> list:
     notes = []
     if groups is not None:
-        left = [g for g in ERROR_GROUPS if g not in groups]
+        left = [g for g in PAPER_ORDER if g not in groups]
         notes.append(
             f"only {', '.join(groups)} estimated: {', '.join(left)} are assumed zero. An error outside the estimated "
             "groups is absorbed by similar ones and biases them beyond their uncertainty, without necessarily raising "
@@ -481,31 +580,4 @@ def identify_errors(analysis, design, *, groups=None, prior_mm: float = PRIOR_MM
     if noise_scale > MISFIT_RATIO**2:
         notes.append(f"the white residual is {math.sqrt(noise_scale):.3g} x the measurement noise: the model does not "
                      "explain the data well (errors not in the model, wrong config, misaligned encoder zeros)")
-    return Identification(
-        names=names,
-        groups=pgroups,
-        estimate=p,
-        sigma=sigma,
-        resolution=res_diag,
-        identifiable=identifiable,
-        no_influence=[base_names[k] for k in np.flatnonzero(dead)],
-        unidentifiable=weak,
-        singular_values=sv,
-        chi2_reduced=chi2,
-        noise_scale=math.sqrt(noise_scale),
-        residual_rms_deg=float(np.degrees(np.sqrt(np.mean((y0 - fitted) ** 2)))),
-        data_rms_deg=float(np.degrees(np.sqrt(np.mean(y0 * y0)))),
-        n_points=n,
-        n_orders=int(np.flatnonzero(use)[-1]) if use.any() else 0,
-        prior_mm=float(prior_mm),
-        regularization=lam_rel,
-        model=model,
-        combine=combine,
-        design=design,
-        truth=None if tr is None else _combination_coefficients(T) @ tr,
-        expansion=T,
-        base_names=base_names,
-        notes=notes,
-        fitted_te_deg=np.degrees(fitted),
-        angle_deg=np.degrees(theta),
-    )
+    return notes

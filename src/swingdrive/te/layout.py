@@ -298,6 +298,19 @@ class ParameterLayout:
         return np.concatenate([np.arange(self.slice(b.name).start, self.slice(b.name).stop)
                                for b in ERROR_TYPE[group].blocks])
 
+    def positions(self) -> list:
+        """``(name, x column, y column)`` of every position (eccentricity, a ``polar`` type's 2-vector):
+        ``("wg_ecc", 0, 1)``, ``("rod_ecc[3]", ..)``."""
+        out = []
+        for t in ERROR_TYPES:
+            if t.kind != "polar":
+                continue
+            for b in t.blocks:
+                cols = self.columns(b.name)
+                for i, idx in enumerate(self.indices(b)):
+                    out.append((b.name + ("" if idx is None else f"[{idx}]"), int(cols[i, 0]), int(cols[i, 1])))
+        return out
+
     # --- values -----------------------------------------------------------------------------------
     def pack(self, values: dict) -> np.ndarray:
         """The parameter vector [mm] from each block's value (:meth:`shape`), keyed by block name."""
