@@ -19,7 +19,9 @@ The ``[errors]`` TOML table (magnitudes in mm, phases in degrees) is parsed by
 
 All the errors enter the first-order models linearly, so an :class:`ErrorSet` maps to and from a
 parameter vector (:meth:`ErrorSet.to_vector`), the basis of the fast tolerance analysis and the
-identification from rig data. Eccentricities become their x/y components there.
+identification from rig data. Eccentricities become their x/y components there. The vector, the
+error types and their groups are defined once, in :mod:`swingdrive.te.layout` (:data:`ERROR_TYPES`,
+:class:`~swingdrive.te.layout.ParameterLayout`); the fields of :class:`ErrorSet` follow its order.
 """
 
 from __future__ import annotations
