@@ -187,10 +187,12 @@ def paper_error_table() -> dict:
     fills its form with it.
     """
     e, p = PAPER_ERROR_MM, PAPER_PHASE_DEG
-    return {
-        "wg_eccentricity": {"magnitude": e, "phase_deg": p}, "wg_profile": e,
-        "rod_eccentricity": {"magnitude": e, "phase_deg": p}, "rod_length": e,
-        "ring_eccentricity": {"magnitude": e, "phase_deg": p},
-        "ring_profile": {"form": e, "radial": e, "pitch": e},
-    }
-
+    out = {}
+    for et in ERROR_TYPES:  # every eccentricity e at phase p, every other error e (the WG profile: its constant)
+        if et.kind == "polar":
+            out[et.key] = {"magnitude": e, "phase_deg": p}
+        elif PROFILE_FIELD in et.fields or len(et.blocks) == 1:
+            out[et.key] = e
+        else:
+            out[et.key] = {part: e for part in et.parts}
+    return out

@@ -140,18 +140,17 @@ class ErrorSet:
             if int(o) not in harm:
                 raise ConfigError(f"wg_profile: harmonic order {o} is not among the parameter orders {orders}")
             harm[int(o)] += a * np.array([math.cos(p), math.sin(p)])
-        values = {b.name: getattr(self, b.field) for b in BLOCKS if b.field != PROFILE_FIELD}
-        values["wg_profile_const"] = self.wg_profile.constant
-        values["wg_profile"] = np.array([harm[o] for o in lay.wg_orders]).reshape(-1, 2)
-        return lay.pack(values)
+        profile = {"one": self.wg_profile.constant, "wg_orders": np.array([harm[o] for o in lay.wg_orders]).reshape(-1, 2)}
+        return lay.pack({b.name: profile[b.size] if b.field == PROFILE_FIELD else getattr(self, b.field) for b in BLOCKS})
 
     @classmethod
     def from_vector(cls, design, vec, wg_orders=()) -> "ErrorSet":
         lay = layout_of(design, wg_orders)
         v = lay.unpack(vec)
-        harmonics = tuple((o, math.hypot(c, s), math.atan2(s, c)) for o, (c, s) in zip(lay.wg_orders, v["wg_profile"]))
         kw = {b.field: (float(v[b.name]) if v[b.name].ndim == 0 else v[b.name]) for b in BLOCKS if b.field != PROFILE_FIELD}
-        kw[PROFILE_FIELD] = WGProfileError(float(v["wg_profile_const"]), harmonics)
+        profile = {b.size: v[b.name] for b in BLOCKS if b.field == PROFILE_FIELD}  # the constant, the cos/sin per order
+        harmonics = tuple((o, math.hypot(c, s), math.atan2(s, c)) for o, (c, s) in zip(lay.wg_orders, profile["wg_orders"]))
+        kw[PROFILE_FIELD] = WGProfileError(float(profile["one"]), harmonics)
         return cls(**kw)
 
 
