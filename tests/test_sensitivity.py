@@ -68,6 +68,10 @@ def test_sobol_on_peak_to_peak_finds_interactions_and_is_reproducible():
     a = sobol_indices(D, None, samples=256, seed=2, step_deg=4.0, resamples=50)
     b = sobol_indices(D, None, samples=256, seed=2, step_deg=4.0, resamples=50)
     assert np.array_equal(a.S1, b.S1) and np.array_equal(a.ST, b.ST)  # seeded: same numbers
+    assert np.array_equal(a.S1_conf, b.S1_conf) and np.array_equal(a.ST_conf, b.ST_conf)  # the bootstrap too
+    # seed 0 as well (SALib seeds its bootstrap only for a truthy seed: it used to resample unseeded)
+    z = [sobol_indices(D, None, samples=64, seed=0, step_deg=8.0, resamples=20) for _ in range(2)]
+    assert np.array_equal(z[0].S1_conf, z[1].S1_conf) and np.array_equal(z[0].ST_conf, z[1].ST_conf)
     d = dict(zip(a.groups, a.ST))
     # loaded, double wave: the OT^2-weighted mean over diametrically paired teeth cancels WG and ring
     # eccentricity exactly (regression of a property of the linear model, not a tolerance)

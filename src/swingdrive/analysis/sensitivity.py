@@ -47,6 +47,8 @@ from swingdrive.validation import is_integer
 
 DEFAULT_RESAMPLES = 200  # bootstrap resamples of SALib's confidence intervals
 EVAL_ROWS = 16384  # model evaluations per chunk: bounded memory for any sample size
+ZERO_SEED_BOOTSTRAP = 2**32  # SALib (1.6, analyze.sobol) seeds its bootstrap only ``if seed:``; seed 0 would
+# resample unseeded and the confidence intervals would change from run to run, so 0 is passed as 2**32
 
 
 @dataclass
@@ -223,7 +225,7 @@ def sobol_indices(design, tolerances: ToleranceSpec | dict | None = None, *, sam
             b = min(a + EVAL_ROWS, u.shape[0])
             y[a:b] = evaluator.metrics(spec.from_uniform(u[a:b]))[metric]
     res = sobol_analyze.analyze(problem, y, calc_second_order=False, num_resamples=int(resamples),
-                                conf_level=confidence, seed=seed)
+                                conf_level=confidence, seed=seed or ZERO_SEED_BOOTSTRAP)
     from SALib.util import compute_groups_matrix
 
     _, order = compute_groups_matrix(groups)
