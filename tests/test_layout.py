@@ -209,3 +209,13 @@ def test_each_influence_column_is_the_exact_derivative_of_that_error_alone(block
         assert not np.any(inf.coeffs[:, [c for c in others if c not in np.ravel(cols[item]).tolist()]])
     for c in others:
         assert not np.allclose(inf.coeffs[:, c], column)
+
+
+def test_every_error_type_has_its_labels():
+    """The study's figure labels and the report's plain names cover every registry entry (a new type without
+    them would fail in a plot or a report, not here)."""
+    from swingdrive.report.names import GROUP_NAMES
+    from swingdrive.te.study import GROUP_LABELS
+
+    assert list(GROUP_LABELS)[:-1] == list(ERROR_GROUPS) and list(GROUP_LABELS)[-1] == "combined"
+    assert {t.key: GROUP_NAMES[t.key] for t in ERROR_TYPES} == {t.key: t.name for t in ERROR_TYPES}

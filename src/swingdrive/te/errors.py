@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
-from types import SimpleNamespace
+from typing import NamedTuple
 
 import numpy as np
 
@@ -41,6 +41,13 @@ __all__ = ["ERROR_GROUPS", "ERROR_KEYS", "PAPER_ERROR_MM", "PAPER_PHASE_DEG", "E
 # The paper's study conditions (Wei 2020, sect. 5): every error 0.006 mm, every phase pi/3.
 PAPER_ERROR_MM = 0.006
 PAPER_PHASE_DEG = 60.0
+
+
+class _Counts(NamedTuple):
+    """The sizes of an error set (a stand-in design for :func:`~swingdrive.te.layout.layout_of`, hashable)."""
+
+    movable_teeth: int
+    ring_teeth: int
 
 
 @dataclass(frozen=True)
@@ -123,7 +130,7 @@ class ErrorSet:
         for b in BLOCKS:
             if b.size in ("rods", "spaces"):
                 n.setdefault(b.size, int(np.shape(getattr(self, b.field))[0]))
-        return SimpleNamespace(movable_teeth=n.get("rods", 0), ring_teeth=n.get("spaces", 0))
+        return _Counts(n.get("rods", 0), n.get("spaces", 0))
 
     # --- parameter vector ---------------------------------------------------------------
     def wg_orders(self) -> tuple[int, ...]:

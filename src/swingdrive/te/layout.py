@@ -210,6 +210,7 @@ class ParameterLayout:
     design: object
     wg_orders: tuple = ()
     _slices: dict = field(init=False, repr=False, compare=False)
+    _columns: dict = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
         object.__setattr__(self, "wg_orders", check_wg_orders(self.wg_orders))
@@ -219,6 +220,7 @@ class ParameterLayout:
             slices[b.name] = slice(k, k + n)
             k += n
         object.__setattr__(self, "_slices", slices)
+        object.__setattr__(self, "_columns", {b.name: self._block_columns(b) for b in BLOCKS})
 
     # --- sizes -----------------------------------------------------------------------------------
     def items(self, block: Block) -> int:
@@ -284,8 +286,12 @@ class ParameterLayout:
 
     def columns(self, block: str) -> np.ndarray:
         """Column of every parameter of ``block``: shape ``(items,)``, or ``(items, 2)`` for a 2-vector block."""
-        sl = self.slice(block)
-        b, idx = BLOCK[block], np.arange(sl.start, sl.stop)
+        self.slice(block)  # names an unknown block
+        return self._columns[block].copy()
+
+    def _block_columns(self, b: Block) -> np.ndarray:
+        sl = self._slices[b.name]
+        idx = np.arange(sl.start, sl.stop)
         if not b.vector:
             return idx
         n = self.items(b)
@@ -319,7 +325,7 @@ class ParameterLayout:
             v = np.asarray(values[b.name], dtype=float)
             if v.shape != self.shape(b):
                 raise ConfigError(f"{b.field}: shape {v.shape}, expected {self.shape(b)} for this design")
-            vec[self.columns(b.name)] = v.reshape(-1, 2) if b.vector else v.reshape(-1)
+            vec[self._columns[b.name]] = v.reshape(-1, 2) if b.vector else v.reshape(-1)
         return vec
 
     def unpack(self, vec) -> dict:
@@ -327,7 +333,7 @@ class ParameterLayout:
         vec = np.asarray(vec, dtype=float)
         if vec.shape != (self.count,):
             raise ConfigError(f"parameter vector has shape {vec.shape}, expected ({self.count},)")
-        return {b.name: np.array(vec[self.columns(b.name)]).reshape(self.shape(b)) for b in BLOCKS}
+        return {b.name: vec[self._columns[b.name]].reshape(self.shape(b)) for b in BLOCKS}
 
 
 @functools.lru_cache(maxsize=128)
