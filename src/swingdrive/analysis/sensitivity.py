@@ -35,12 +35,14 @@ from swingdrive.analysis.tolerance_stats import check_confidence as _check_confi
 from swingdrive.analysis.tolerance_stats import check_seed as _check_seed
 from swingdrive.exceptions import ConfigError
 from swingdrive.te.api import transmission_error
-from swingdrive.te.errors import ERROR_GROUPS, ERROR_KEYS, ErrorSet, paper_errors
+from swingdrive.te.errors import ERROR_KEYS, ErrorSet, paper_errors
 from swingdrive.validation import check_choice as _choice
 from swingdrive.validation import is_integer
 
 DEFAULT_RESAMPLES = 200  # bootstrap resamples of SALib's confidence intervals
 EVAL_ROWS = 16384  # model evaluations per chunk: bounded memory for any sample size
+ZERO_SEED_BOOTSTRAP = 2**32  # SALib (1.6, analyze.sobol) seeds its bootstrap only ``if seed:``; seed 0 would
+# resample unseeded and the confidence intervals would change from run to run, so 0 is passed as 2**32
 
 
 @dataclass
@@ -99,18 +101,13 @@ def one_at_a_time(design, errors: ErrorSet | None = None, *, model: str = "paper
     rows = []
     for group in ERROR_KEYS:
         part = errors.only(group)
-        if _is_zero(part):
+        if part.is_zero:
             continue
         res = transmission_error(design, part, model=model, combine=combine, tooth=tooth, step_deg=step_deg)
         rows.append((group, res.max_abs(), res.peak_to_peak(), res))
     rows.sort(key=lambda r: -r[1])
     return OATResult(model, combine, [r[0] for r in rows], np.array([r[1] for r in rows]),
                      np.array([r[2] for r in rows]), {r[0]: r[3] for r in rows})
-
-
-def _is_zero(errors: ErrorSet) -> bool:
-    return errors.wg_profile.is_zero and all(
-        not np.any(getattr(errors, f)) for fields in ERROR_GROUPS.values() for f in fields if f != "wg_profile")
 
 
 @dataclass
@@ -222,7 +219,7 @@ def sobol_indices(design, tolerances: ToleranceSpec | dict | None = None, *, sam
             b = min(a + EVAL_ROWS, u.shape[0])
             y[a:b] = evaluator.metrics(spec.from_uniform(u[a:b]))[metric]
     res = sobol_analyze.analyze(problem, y, calc_second_order=False, num_resamples=int(resamples),
-                                conf_level=confidence, seed=seed)
+                                conf_level=confidence, seed=seed or ZERO_SEED_BOOTSTRAP)
     from SALib.util import compute_groups_matrix
 
     _, order = compute_groups_matrix(groups)
