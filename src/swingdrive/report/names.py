@@ -10,6 +10,8 @@ import math
 
 import numpy as np
 
+from swingdrive.te.layout import ERROR_TYPE, PAPER_ORDER
+
 SIG = 4  # significant figures of every number in the body of a report
 
 # key -> (plain name, symbol, unit); the keys are those of swingdrive.kinematics.design_summary
@@ -52,13 +54,8 @@ DERIVED_KEYS = ("beta0_deg", "beta_max_deg", "swing_deg", "pitch_radius_mm", "pi
                 "undercut_limit_swing_coefficient_rad", "swing_coefficient_margin_rad", "wg_pressure_angle_deg",
                 "ring_pressure_angle_deg", "ring_max_transmission_angle_deg")
 
-GROUP_NAMES = {
-    "wg_profile": "Wave-generator profile error",
-    "wg_eccentricity": "Wave-generator eccentricity",
-    "rod_eccentricity": "Swing-rod pivot eccentricity",
-    "rod_length": "Swing-rod length error",
-    "ring_eccentricity": "Ring eccentricity",
-    "ring_profile": "Ring tooth profile error",
+GROUP_NAMES = {  # the plain name of each error type (the registry's), in the paper's order (Wei 2020, Fig. 6)
+    **{key: ERROR_TYPE[key].name for key in PAPER_ORDER},
     "combined": "All errors together",
 }
 MODEL_NAMES = {

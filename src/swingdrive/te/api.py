@@ -17,8 +17,8 @@ from swingdrive.exceptions import ConfigError
 from swingdrive.te.combine import combine_teeth
 from swingdrive.te.errors import ErrorSet
 from swingdrive.te.first_order import first_order_coefficients
-from swingdrive.te.per_tooth import per_tooth_te
 from swingdrive.te.layout import layout_of
+from swingdrive.te.per_tooth import per_tooth_te
 from swingdrive.validation import check_choice, is_integer
 
 DEFAULT_STEP_DEG = TE_STEP_DEG  # WG step [deg]: 4320 points per ring revolution of the paper drive, which
