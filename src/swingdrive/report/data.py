@@ -39,15 +39,9 @@ def config_errors(cfg: Config, fallback: bool = True):
     return paper_errors(cfg.design), False
 
 
-def _field_is_zero(value) -> bool:
-    if hasattr(value, "is_zero"):
-        return bool(value.is_zero)
-    return not np.any(np.asarray(value, dtype=float))
-
-
 def active_groups(errors) -> list[str]:
     """The error groups (:data:`swingdrive.te.ERROR_GROUPS`) in which ``errors`` is not zero."""
-    return [g for g, fields in ERROR_GROUPS.items() if not all(_field_is_zero(getattr(errors, f)) for f in fields)]
+    return [g for g in ERROR_GROUPS if not errors.only(g).is_zero]
 
 
 def te_by_group(design, errors, *, model="linear", combine="loaded", tooth=0, step_deg=DEFAULT_STEP_DEG):
