@@ -26,8 +26,6 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "swingdrive"
 
 # being refactored in parallel (issue 11); the lead empties this list after the merge
 ALLOWLIST = frozenset({
-    "analysis/allocation.py",
-    "analysis/sensitivity.py",
     "cli/datasheet_cmds.py",
     "cli/rig_cmds.py",
     "cli/rigtest_cmds.py",
@@ -46,13 +44,6 @@ ALLOWLIST = frozenset({
     "rig/testio.py",
     "rig/virtual.py",
     "rig/virtual_tests.py",
-    "te/__init__.py",
-    "te/api.py",
-    "te/combine.py",
-    "te/errors.py",
-    "te/exact.py",
-    "te/first_order.py",
-    "te/study.py",
 })
 
 

@@ -141,6 +141,9 @@ class AllocationResult:
                 if t >= (1.0 - AT_BOUND_RTOL) * self.initial_tolerances[g] * self.bounds_factor]
 
     def to_dict(self) -> dict:
+        """Plain values: the budget (``spec_arcsec`` [arcsec] or ``spec_lost_motion_arcmin`` [arcmin]), the
+        tolerances before and after [mm], the cost factors and costs [cost unit], the predicted and verified
+        yields [-] with the verification's interval, and whether the budget was met."""
         return {
             "metric": self.metric,
             "spec_arcsec": math.degrees(self.spec_rad) * 3600.0 if self.metric == "peak_to_peak" else None,

@@ -63,6 +63,7 @@ class OATResult:
         return plot_oat(self, fig=fig)
 
     def to_dict(self) -> dict:
+        """Plain values: the model, the combination and the ranking (max |TE| and peak-to-peak [deg] per group)."""
         return {
             "method": "oat",
             "model": self.model,
@@ -82,10 +83,10 @@ def one_at_a_time(design, errors: ErrorSet | None = None, *, model: str = "paper
     ----------
     design : Design
     errors : ErrorSet, optional
-        The errors to split into groups (default: the paper's conditions, Wei 2020 sect. 5:
+        The errors to split into groups (default: the paper's conditions, Wei 2020, sect. 5:
         0.006 mm and pi/3 for every error, :func:`~swingdrive.te.errors.paper_errors`).
     model : {"paper", "linear", "exact"}
-        Default ``paper`` with ``single``: the paper's own curves (Fig. 6).
+        Default ``paper`` with ``single``: the paper's own curves (Wei 2020, Fig. 6).
     combine : {"single", "rigid", "loaded"}
     tooth : int
         Tooth followed with ``single``.
@@ -140,6 +141,8 @@ class SobolResult:
         return plot_sobol(self, fig=fig)
 
     def to_dict(self) -> dict:
+        """Plain values: the settings, the metric's standard deviation ([deg], or [arcmin] for lost motion) and
+        the first-order and total indices ``S1``, ``ST`` [-] with their confidence half-widths, per group."""
         return {
             "method": "sobol",
             "metric": self.metric,

@@ -76,10 +76,12 @@ class TEResult:
 
     @property
     def te_deg(self):
+        """TE at each WG angle [deg]."""
         return np.degrees(self.te)
 
     @property
     def te_arcsec(self):
+        """TE at each WG angle [arcsec]."""
         return np.degrees(self.te) * 3600.0
 
     def peak_to_peak(self) -> float:
@@ -88,6 +90,7 @@ class TEResult:
         return float(v.max() - v.min()) if v.size else float("nan")
 
     def max_abs(self) -> float:
+        """Largest |TE| over the valid points [rad]; NaN when no point is valid."""
         v = self.te[self.valid]
         return float(np.abs(v).max()) if v.size else float("nan")
 

@@ -16,7 +16,7 @@
   TE includes the elastic wind-up.
 
 :func:`loaded_weights` and the ``"loaded"`` branch of :func:`combine_teeth` keep the weighting of
-MODEL.md sect. 7 (``OT^2``, every lift tooth, wind-up left out), superseded by sect. 9; they are
+MODEL.md sect. 7 (``OT^2``, every lift tooth, wind-up left out), superseded by MODEL.md sect. 9; they are
 kept only so that ``docs/load.md`` can measure how far that approximation is from the equilibrium.
 
 Teeth at a dwell point (masked by the first-order models, or non-converged in the exact model)

@@ -74,6 +74,7 @@ class WGProfileError:
 
     @property
     def is_zero(self) -> bool:
+        """True when the profile has no constant, no harmonic amplitude and no measured table."""
         return self.constant == 0.0 and all(a == 0.0 for _, a, _ in self.harmonics) and self.table_angle is None
 
 
@@ -92,6 +93,7 @@ class ErrorSet:
 
     @classmethod
     def zero(cls, design) -> "ErrorSet":
+        """The error-free set of ``design`` (every error 0 mm; one entry per rod and per ring space)."""
         lay = layout_of(design)
         kw = {b.field: np.zeros(lay.shape(b)) for b in BLOCKS if b.field != PROFILE_FIELD}
         return cls(**{f: WGProfileError() if f == PROFILE_FIELD else (float(kw[f]) if kw[f].ndim == 0 else kw[f])
@@ -116,6 +118,7 @@ class ErrorSet:
 
     @classmethod
     def zero_like(cls, other: "ErrorSet") -> "ErrorSet":
+        """The error-free set with the rod and ring-space counts of ``other``."""
         return cls.zero(other._counts())
 
     @property
@@ -134,6 +137,7 @@ class ErrorSet:
 
     # --- parameter vector ---------------------------------------------------------------
     def wg_orders(self) -> tuple[int, ...]:
+        """The WG profile's harmonic orders (per WG revolution), sorted: the orders its parameter vector carries."""
         return tuple(sorted({int(o) for o, _, _ in self.wg_profile.harmonics}))
 
     def to_vector(self, wg_orders=None) -> np.ndarray:
@@ -152,6 +156,8 @@ class ErrorSet:
 
     @classmethod
     def from_vector(cls, design, vec, wg_orders=()) -> "ErrorSet":
+        """The set of ``design`` whose parameter vector (:meth:`to_vector`, [mm]) is ``vec``; ``wg_orders``
+        are the WG harmonic orders the vector carries (cos/sin pairs)."""
         lay = layout_of(design, wg_orders)
         v = lay.unpack(vec)
         kw = {b.field: (float(v[b.name]) if v[b.name].ndim == 0 else v[b.name]) for b in BLOCKS if b.field != PROFILE_FIELD}
@@ -184,7 +190,7 @@ def paper_errors(design, group: str | None = None) -> ErrorSet:
     """The paper's study conditions (Wei 2020, sect. 5): 0.006 mm and pi/3 for every error.
 
     ``group`` picks one of the six error types (:data:`ERROR_GROUPS`); ``None`` gives all six
-    together (the paper's "comprehensive error", Fig. 6g). The ring profile error uses the
+    together (the paper's "comprehensive error", Wei 2020, Fig. 6g). The ring profile error uses the
     0.006 mm for each of form, radial and pitch; the WG profile error is a constant normal
     deviation, the paper's reading of "the change in the normal direction".
     """

@@ -22,8 +22,8 @@ The TE of the tooth is ``s deta`` (positive = output leads, MODEL.md sect. 2).
 
 ``paper`` follows Wei 2020, eqs (1)-(27): every error projected on ``MO1`` or ``O1N``, the projections added
 (Wei 2020, eqs (3), (8), (12), (15), (18)), converted with the unsigned distances:
-``TE = (dE_H + dE_BH) |O2V| / (|O2U| |OT|) + (dE_BK + dE_K) / |OT|`` (Wei 2020, eqs (25)-(27) with eq. (24)).
-Read literally, Wei 2020, eq. (5) turns the swing-rod eccentricity with the WG angle ``delta`` and eq. (10)
+``TE = (dE_H + dE_BH) |O2V| / (|O2U| |OT|) + (dE_BK + dE_K) / |OT|`` (Wei 2020, eqs (25)-(27) with Wei 2020, eq. (24)).
+Read literally, Wei 2020, eq. (5) turns the swing-rod eccentricity with the WG angle ``delta`` and Wei 2020, eq. (10)
 swaps sine and cosine and turns it with the ring angle ``eta``; both are implemented as printed.
 Comparing the two models shows where the printed superposition is wrong: the rod terms enter Wei 2020, eq. (25)
 with the sign of the WG terms, where the contact condition above gives them the opposite sign, and

@@ -1,6 +1,6 @@
 """The paper's study (Wei 2020, sect. 5) and the model check (linear vs exact, paper vs exact).
 
-``paper_study`` recomputes Fig. 6a-g under the paper's conditions: the paper's drive, each of the
+``paper_study`` recomputes Wei 2020, Fig. 6a-g under the paper's conditions: the paper's drive, each of the
 six error types alone at 0.006 mm and phase pi/3, then all six together, one tooth followed over a
 ring revolution (the paper draws single-tooth curves, ring angle on the x axis). It measures from
 the curves the facts the paper states (max |TE|, ranking, period ratio, peaks per ring revolution,
@@ -65,6 +65,9 @@ def count_peaks(values, valid) -> int:
 
 @dataclass
 class PaperStudy:
+    """The paper's study (Wei 2020, sect. 5) recomputed: TE curves per error group and model, the summary rows
+    (peak-to-peak and max |TE| [deg]) against the paper's stated values, the ranking and the loaded panel."""
+
     curves: dict  # (group, model) -> TEResult
     models: tuple
     combine: str
@@ -75,6 +78,7 @@ class PaperStudy:
     loaded_torque_Nm: float | None = None
 
     def to_dict(self) -> dict:
+        """Plain values: the conditions (errors [mm], phases [deg], load [N·m]), summary rows, ranking, facts, claims."""
         return {
             "conditions": {"error_mm": PAPER_ERROR_MM, "phase_deg": PAPER_PHASE_DEG, "combine": self.combine, "design": "paper (Wei 2020, sect. 5)",
                            "loaded_torque_Nm": self.loaded_torque_Nm},
@@ -93,7 +97,7 @@ def paper_study(design=None, *, models=MODELS, combine: str = "single", step_deg
                 tooth: int = 0, loaded_torque_Nm: float | None = 20.0) -> PaperStudy:
     """Reproduce Wei 2020, Fig. 6a-g, and measure the stated facts (see module docstring).
 
-    With ``loaded_torque_Nm`` [N·m] (default 20, the paper's rig load, Wei 2020 sect. 6) the
+    With ``loaded_torque_Nm`` [N·m] (default 20, the paper's rig load, Wei 2020, sect. 6) the
     combined error set is also solved for the assembled drive under that torque (every tooth, the
     elastic equilibrium of MODEL.md sect. 9, Hertz contacts, steel): one more row and panel.
     """
@@ -165,12 +169,16 @@ def paper_study(design=None, *, models=MODELS, combine: str = "single", step_deg
 
 @dataclass
 class Verification:
+    """Convergence of the linear model to the exact solver: max |linear - exact| [rad] per error size [mm]
+    and group, its log-log slope (2 for a first-order model), and the printed model against the exact."""
+
     sizes_mm: np.ndarray
     linear_vs_exact: dict  # group -> max |linear - exact| [rad] per size
     slopes: dict  # group -> log-log slope
     paper_vs_exact: dict  # group -> dict of comparison numbers at the reference size
 
     def to_dict(self) -> dict:
+        """Plain values: sizes [mm], max |linear - exact| [deg] per size and group, slopes, paper-vs-exact numbers."""
         return {
             "sizes_mm": self.sizes_mm.tolist(),
             "linear_vs_exact_max_abs_deg": {g: (np.degrees(v)).tolist() for g, v in self.linear_vs_exact.items()},
