@@ -211,3 +211,14 @@ def test_loaded_drive_and_sweep_results_draw_themselves():
     line = fig.axes[0].lines[0]
     assert np.array_equal(line.get_xdata(), values)
     plt.close("all")
+
+
+def test_the_paper_study_draws_its_figures(tmp_path):
+    """``PaperStudy.plot`` writes the seven panels of Wei 2020, Fig. 6 and the overview."""
+    import swingdrive as sd
+
+    study = sd.paper_study(models=("linear",), step_deg=6.0, loaded_torque_Nm=None)
+    files = study.plot(str(tmp_path) + "/")
+    names = sorted(Path(f).name for f in files)
+    assert len([n for n in names if n.startswith("fig6") and n != "fig6_overview.png"]) == 6 + 1
+    assert "fig6_overview.png" in names and all(Path(f).stat().st_size > 1000 for f in files)

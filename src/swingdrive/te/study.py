@@ -77,6 +77,14 @@ class PaperStudy:
     loaded_curves: dict = field(default_factory=dict)  # model -> TEResult: all errors, every tooth, rig load
     loaded_torque_Nm: float | None = None
 
+    def plot(self, path_prefix) -> list:
+        """Write Wei 2020, Fig. 6a-g recomputed: one PNG per error type (every model overlaid, TE [deg]
+        against the ring angle [deg]), the overview and the loaded panel, named ``path_prefix`` + ``fig6*.png``
+        / ``loaded_*.png``; returns the files (:func:`swingdrive.plot.te_plots.plot_paper_study`)."""
+        from swingdrive.plot.te_plots import plot_paper_study
+
+        return plot_paper_study(self, path_prefix)
+
     def to_dict(self) -> dict:
         """Plain values: the conditions (errors [mm], phases [deg], load [N·m]), summary rows, ranking, facts, claims."""
         return {
