@@ -40,6 +40,7 @@ from swingdrive.load.solver import (
     tooth_set_from_te,
     zero_torque_interval,
 )
+from swingdrive.validation import require_integer
 
 DEFAULT_POSITIONS = 72
 RESOLVE_REL = 1e-3  # a tooth changing between loaded and unloaded triggers the exact solve when the force of
@@ -177,8 +178,7 @@ def load_monte_carlo(design, spec, *, samples: int, seed: int = 0, load: LoadSpe
     """
     if model not in ("linear", "paper"):
         raise ConfigError(f"model={model!r}: the loaded Monte Carlo takes a first-order gap model, linear or paper")
-    if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 1:
-        raise ConfigError(f"samples={samples!r}: must be a positive integer")
+    require_integer(samples, "samples")
     if spec_lost_motion_arcmin is not None and not (np.isfinite(spec_lost_motion_arcmin) and spec_lost_motion_arcmin > 0):
         raise ConfigError(f"--spec-lost-motion-arcmin={spec_lost_motion_arcmin!r}: must be a positive number [arcmin]")
     load = LoadSpec() if load is None else load

@@ -19,32 +19,11 @@ from pathlib import Path
 from swingdrive.exceptions import ConfigError
 
 
-def _toml_value(v) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, int):
-        return str(v)
-    if isinstance(v, float):
-        if not math.isfinite(v):
-            raise ConfigError(f"cannot write {v!r} to TOML")
-        return repr(v)
-    if isinstance(v, str):
-        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
-    if isinstance(v, (list, tuple)):
-        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
-    if isinstance(v, dict):
-        return "{ " + ", ".join(f"{k} = {_toml_value(x)}" for k, x in v.items()) + " }"
-    raise ConfigError(f"cannot write {type(v).__name__} to TOML")
-
-
 def toml_dumps(tables: dict, header: str = "") -> str:
-    """A TOML document of top-level tables (nested tables as inline tables)."""
-    lines = [f"# {ln}" for ln in header.splitlines()] + ([""] if header else [])
-    for name, table in tables.items():
-        lines.append(f"[{name}]")
-        lines += [f"{k} = {_toml_value(v)}" for k, v in table.items()]
-        lines.append("")
-    return "\n".join(lines)
+    """A TOML document of top-level tables headed by ``header`` as comments (:func:`swingdrive.io.toml_text.dumps_config`)."""
+    from swingdrive.io.toml_text import dumps_config
+
+    return dumps_config(tables, header)
 
 
 def load_section_supported() -> bool:

@@ -38,6 +38,7 @@ from swingdrive.explore.objectives import (
     evaluate,
 )
 from swingdrive.explore.requirement import REAL_VARIABLES, Requirement
+from swingdrive.validation import is_integer, require_integer
 
 DEFAULT_POPULATION = 40  # candidates per generation: 13 per objective, enough to spread a 3-objective front
 DEFAULT_GENERATIONS = 30  # the paper requirement's front stops moving after ~20 generations (docs/design.md)
@@ -315,10 +316,9 @@ def _checked_objectives(objectives, generations, population, seed, max_designs) 
 
     objectives = default_objectives() if objectives is None else parse_objectives(objectives, "objectives", minimum=2)
     for name, value, lo in (("generations", generations, 1), ("population", population, 4), ("max_designs", max_designs, 1)):
-        if isinstance(value, bool) or not isinstance(value, int) or value < lo:
+        if not is_integer(value) or value < lo:
             raise ConfigError(f"{name}={value!r}: must be an integer >= {lo}")
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise ConfigError(f"seed={seed!r}: must be a non-negative integer")
+    require_integer(seed, "seed", minimum=0)
     return objectives
 
 

@@ -8,9 +8,6 @@
 
 from __future__ import annotations
 
-import json
-import math
-import re
 from pathlib import Path
 from typing import Any
 
@@ -25,51 +22,11 @@ from swingdrive.web.common import config_of, load_spec_of, ok
 
 router = APIRouter()
 
-_BARE_KEY = re.compile(r"^[A-Za-z0-9_-]+$")
-
-
-def _key(k: str) -> str:
-    return k if _BARE_KEY.match(k) else json.dumps(k)
-
-
-def _value(v) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, int):
-        return str(v)
-    if isinstance(v, float):
-        if math.isnan(v):
-            return "nan"
-        if math.isinf(v):
-            return "inf" if v > 0 else "-inf"
-        return repr(v)
-    if isinstance(v, str):
-        return json.dumps(v, ensure_ascii=False)
-    if isinstance(v, (list, tuple)):
-        return "[" + ", ".join(_value(x) for x in v) + "]"
-    if isinstance(v, dict):
-        return "{" + ", ".join(f"{_key(k)} = {_value(x)}" for k, x in v.items()) + "}"
-    raise ConfigError(f"config: cannot write a {type(v).__name__} to TOML")
-
-
 def dumps_toml(data: dict) -> str:
-    """A config ``{section: table}`` as TOML text; sub-tables become ``[section.key]`` tables."""
-    lines = ["# swingdrive configuration (lengths mm, angles deg), written by the web app", ""]
+    """A config ``{section: table}`` as TOML text (:func:`swingdrive.io.toml_text.dumps_config`)."""
+    from swingdrive.io.toml_text import dumps_config
 
-    def table(path, t):
-        scalars = {k: v for k, v in t.items() if not isinstance(v, dict)}
-        subs = {k: v for k, v in t.items() if isinstance(v, dict)}
-        if scalars or not subs:
-            lines.append(f"[{'.'.join(_key(p) for p in path)}]")
-            lines.extend(f"{_key(k)} = {_value(v)}" for k, v in scalars.items())
-            lines.append("")
-        for k, v in subs.items():
-            table(path + [k], v)
-
-    for section, t in data.items():
-        if t:
-            table([section], t)
-    return "\n".join(lines)
+    return dumps_config(data, "swingdrive configuration (lengths mm, angles deg), written by the web app")
 
 
 def config_tables(body) -> dict:

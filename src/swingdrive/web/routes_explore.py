@@ -19,13 +19,13 @@ plus an ``explore`` object with the tab's controls; every error is the app's 422
 
 from __future__ import annotations
 
-import math
 import time
 from typing import Any
 
 from fastapi import APIRouter, Body
 
 from swingdrive.exceptions import ConfigError, shown
+from swingdrive.validation import is_finite_real
 from swingdrive.web.common import coerce, config_of, ok, user_error
 from swingdrive.web.validate import REQUEST_KEYS
 
@@ -59,7 +59,7 @@ def _int(e, key, default, lo, hi, prefix="explore"):
     v = e.get(key, default)
     if v in ("", None):
         v = default
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not float(v).is_integer() or not lo <= v <= hi:
+    if not is_finite_real(v) or not float(v).is_integer() or not lo <= v <= hi:
         raise _Bad(f"{prefix}.{key}", f"{prefix}.{key}={shown(v)}: must be an integer from {lo} to {hi}")
     return int(v)
 
@@ -108,7 +108,7 @@ def _parse_sweep(e):
             raise _Bad(f"explore.{slot}.name", f"explore.{slot}.name={shown(name)}: choose one of {', '.join(SWEEP_PARAMETERS)}")
         for k in ("lo", "hi"):
             v = p.get(k)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            if not is_finite_real(v):
                 raise _Bad(f"explore.{slot}.{k}", f"explore.{slot}.{k}={shown(v)}: must be a number")
         if not p["hi"] > p["lo"]:
             raise _Bad(f"explore.{slot}.hi", f"explore.{slot}.hi={p['hi']!r}: must exceed explore.{slot}.lo={p['lo']!r}")

@@ -24,6 +24,7 @@ import numpy as np
 from fastapi import APIRouter, File, Form, UploadFile
 
 from swingdrive.exceptions import ConfigError, SwingdriveError
+from swingdrive.validation import is_integer
 from swingdrive.web.common import (
     MAX_CURVE_POINTS,
     WebContext,
@@ -99,7 +100,7 @@ def _store(ctx: WebContext, file, name: str) -> tuple[str, Path, Path]:
 def _counts_per_line(m: dict) -> int:
     """The mapping's encoder counts per line (default 4, plain quadrature)."""
     cpl = m.get("counts_per_line") or 4
-    if isinstance(cpl, bool) or not isinstance(cpl, int) or cpl < 1:
+    if not is_integer(cpl) or cpl < 1:
         raise ConfigError(f"rig.counts_per_line={cpl!r}: must be a positive integer (4 for plain quadrature)")
     return cpl
 
@@ -116,7 +117,7 @@ def _read_options(m: dict, cpl: int):
         v = m.get(key)
         if v in (None, ""):
             return None
-        if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+        if not is_integer(v) or v < 1:
             raise ConfigError(f"rig.{key}={v!r}: encoder lines per revolution must be a positive integer")
         return v
 
