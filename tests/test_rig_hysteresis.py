@@ -17,8 +17,8 @@ import pytest
 
 from swingdrive.cli.main import main
 from swingdrive.rig.hysteresis import WINDOW_FRACTION, analyze_hysteresis
-from swingdrive.rig.io import ReadOptions
 from swingdrive.rig.loops import LoopTest, piecewise_curve, simulate_loop, write_loop
+from swingdrive.rig.sources import ReadOptions
 
 K = (2.0, 3.0, 4.0)  # [N m/arcmin]
 TH = (20.0, 60.0)  # [N m]
@@ -214,7 +214,7 @@ def test_bad_recordings_one_line_exit_2_file_untouched(loop_file, tmp_path, caps
 def test_encoder_counts_with_a_counter_overflow(tmp_path):
     # an incremental encoder of 2**20 counts/rev on a 16-bit counter that overflows while the shaft twists
     # through its zero: the counts are unwrapped modulo 2**16 and converted to degrees
-    from swingdrive.rig.io import Encoder
+    from swingdrive.rig.sources import Encoder
 
     cpr = 2**20
     rec = simulate_loop(CURVE, LoopTest(peak_torque_Nm=T_R, friction_Nm=TF, sample_rate_hz=SAMPLE_RATE, counts_per_rev=cpr))

@@ -18,7 +18,9 @@ import pytest
 from swingdrive.design import PAPER_DESIGN, Design
 from swingdrive.exceptions import ConfigError, DataError
 from swingdrive.rig.analysis import analyze_file
-from swingdrive.rig.io import Encoder, ReadOptions, Recording, open_recording, read_recording
+from swingdrive.rig.cleaning import Recording
+from swingdrive.rig.io import open_recording, read_recording
+from swingdrive.rig.sources import Encoder, ReadOptions
 from swingdrive.rig.synth import EncoderModel, VirtualRig, order_te, simulate_arrays
 
 D = PAPER_DESIGN

@@ -38,7 +38,7 @@ def _add_read_options(p):
 
 
 def _read_options(args):
-    from swingdrive.rig.io import DEFAULT_CHUNK_ROWS, GAP_FACTOR, MAX_BAD_FRACTION, Encoder, ReadOptions
+    from swingdrive.rig.sources import DEFAULT_CHUNK_ROWS, GAP_FACTOR, MAX_BAD_FRACTION, Encoder, ReadOptions
 
     if args.counter_bits is not None and not 8 <= args.counter_bits <= 64:
         raise ConfigError(f"--counter-bits={args.counter_bits}: must be an integer from 8 to 64")

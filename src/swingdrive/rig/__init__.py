@@ -1,7 +1,8 @@
 """Test-rig data (Wei 2020, sect. 6): read recordings, measure the TE, compare it with the model,
 identify component errors, and a virtual rig that produces realistic recordings.
 
-Layers: :mod:`~swingdrive.rig.io` (files -> clean, unwrapped chunks), :mod:`~swingdrive.rig.analysis`
+Layers: :mod:`~swingdrive.rig.io` (files -> clean, unwrapped chunks: :mod:`~swingdrive.rig.sources` reads
+the columns, :mod:`~swingdrive.rig.cleaning` checks, repairs and unwraps them), :mod:`~swingdrive.rig.analysis`
 (TE, synchronous average, orders), :mod:`~swingdrive.rig.compare` and :mod:`~swingdrive.rig.identify`
 (against the TE model), :mod:`~swingdrive.rig.synth` and :mod:`~swingdrive.rig.virtual` (the virtual
 rig), :mod:`~swingdrive.rig.plot` (figures). The datasheet tests: :mod:`~swingdrive.rig.hysteresis`
@@ -22,9 +23,11 @@ from swingdrive.rig.analysis import (
     te_from_angles,
 )
 from swingdrive.rig.bidirectional import BidirectionalResult, analyze_bidirectional
+from swingdrive.rig.cleaning import Recording, RepairReport
 from swingdrive.rig.datasheet import DatasheetTable, datasheet_table
 from swingdrive.rig.hysteresis import HysteresisResult, analyze_hysteresis
-from swingdrive.rig.io import Encoder, ReadOptions, Recording, RepairReport, open_recording, read_recording
+from swingdrive.rig.io import open_recording, read_recording
+from swingdrive.rig.sources import Encoder, ReadOptions
 from swingdrive.rig.synth import EncoderModel, VirtualRig, order_te, periodic_te, simulate, simulate_arrays, write_recording
 
 __all__ = [

@@ -12,7 +12,7 @@ of rotation. For the default drive turning forwards (``d = s = 1``) this is ``et
 
 Why each step:
 
-* **Unwrap** (done by :mod:`swingdrive.rig.io`): encoders report angles modulo 360 deg.
+* **Unwrap** (done by :mod:`swingdrive.rig.cleaning`): encoders report angles modulo 360 deg.
 * **Zero offset**: the two encoders' zeros are unknown, so a constant TE carries no information;
   the mean of the synchronous average is removed and reported as ``offset_deg``.
 * **Linear drift** (on request): slow thermal growth or a slipping coupling adds a ramp. It is
@@ -55,7 +55,10 @@ import numpy as np
 from swingdrive.constants import ARCSEC_PER_DEG
 from swingdrive.design import PAPER_DESIGN, Design
 from swingdrive.exceptions import ConfigError, DataError
-from swingdrive.rig.io import ReadOptions, Recording, RepairReport, open_recording
+from swingdrive.rig.averaging import coefficient_sigma, order_spectrum, raw_statistics, remove_linear_drift
+from swingdrive.rig.cleaning import Recording, RepairReport
+from swingdrive.rig.io import open_recording
+from swingdrive.rig.sources import ReadOptions
 from swingdrive.validation import is_real
 
 RATIO_TOLERANCE = 0.02  # the measured input/output ratio must match the design's within 2 %: the
@@ -63,7 +66,6 @@ RATIO_TOLERANCE = 0.02  # the measured input/output ratio must match the design'
 # (0.05/360 ~ 1e-4), whereas a wrong config, swapped columns or wrong encoder lines are off by far more.
 MAX_BINS_PER_REV = 1 << 16  # resampling finer than 65536 points per output revolution adds nothing
 MIN_BINS_PER_REV = 64
-RESOLVED_GAIN = 0.9  # orders whose resampling gain is below this are reported as not resolved
 TRACE_SECONDS = 1.0  # the raw TE kept for the time plot (Wei 2020, Fig. 10 shows one second)
 TRACE_REVOLUTIONS = 12  # revolutions kept for the overlay plot
 DEFAULT_TOP_ORDERS = 8  # strongest orders listed beside the expected ones
@@ -442,45 +444,108 @@ class _Accumulator:
             self.trace_done = not keep.all()
 
     def finish(self, drift: bool, top: int) -> RigAnalysis:
+        """The synchronous average, its statistics and order spectrum (module docstring), step by step."""
         rec = self.rec
         if self.first is None:
             raise DataError(f"{rec.path}: no usable data")
         self._check_ratio(final=True)
+        te_all = self._take_grid()
+        M = self._whole_periods(te_all.size)
+        rec.report.gap_points_excluded = self.gap_points
+        mat = te_all[: M * self.P].reshape(M, self.P)
+        has_nan = bool(self.gap_points)
+        mean = np.nanmean if has_nan else np.mean
+        line = None
+        if drift:
+            if M < 2:
+                raise DataError(f"{rec.path}: drift removal needs at least 2 whole output revolutions, the recording has {M}")
+            line = remove_linear_drift(mat, mean)
+        avg_c, count_c = self._bin_average(mat, has_nan, mean)
+        offset, offset_wrapped, shift = self._zero_offset(avg_c, line, M)
+        avg_c = avg_c - offset
+        mat -= offset
+        raw = raw_statistics(mat, avg_c, has_nan)
+        avg, count, revs, shift = self._ring_order(avg_c, count_c, mat, shift)
+        t0, in0, _ = self.first
+        t1, in1, _ = self.last
+        step_mean = abs(in1 - in0) / max(1, self.samples - 1)  # input angle between samples [deg]
+        spacing = step_mean / self.i  # ring angle between samples [deg]
+        e_w = self.weight_wq / max(1, self.n_next)
+        orders_all, amp, phase, resolved = order_spectrum(avg, self.period_revs, shift, spacing, e_w)
+        nonsync_rms = math.sqrt(raw["nss"] / raw["cnt"])
+        notes = []
+        orders, nyquist_order = self._listed_orders(orders_all, amp, phase, resolved, top, notes)
+        noise_floor = float(np.median(amp[1 : max(2, int(nyquist_order * self.period_revs))]))
+        duration = t1 - t0
+        notes.extend(self._notes(M, te_all.size))
+        tt = np.concatenate(self.trace_t) if self.trace_t else np.empty(0)
+        ta = np.concatenate(self.trace_te) if self.trace_te else np.empty(0)
+        return RigAnalysis(
+            source=str(rec.path),
+            format=rec.format,
+            signed_ratio=self.signed_ratio,
+            bins_per_rev=self.N,
+            period_revs=self.period_revs,
+            revolutions=M * self.period_revs,
+            angle_deg=np.arange(self.P) * self.delta + shift,
+            sync_te_deg=avg,
+            sync_count=count,
+            orders_all=orders_all,
+            amplitude_deg=amp,
+            phase_deg=phase,
+            orders=orders,
+            te_peak_to_peak_deg=float(avg.max() - avg.min()),
+            te_rms_deg=float(np.sqrt(np.mean(avg * avg))),
+            raw_peak_to_peak_deg=raw["hi"] - raw["lo"],
+            raw_rms_deg=math.sqrt(raw["ssq"] / raw["cnt"]),
+            nonsync_rms_deg=nonsync_rms,
+            amplitude_sigma_deg=coefficient_sigma(nonsync_rms, raw["cnt"] * self.dphi / step_mean if step_mean > 0 else raw["cnt"], e_w),
+            noise_floor_deg=noise_floor,
+            offset_deg=offset_wrapped,
+            drift_deg_per_rev=None if line is None else float(line[1]) / self.period_revs,
+            samples=self.samples,
+            duration_s=duration,
+            sample_rate_hz=1.0 / rec.dt_nominal,
+            speed_rpm=abs(in1 - in0) / duration / 6.0 if duration > 0 else float("nan"),
+            output_speed_rpm=abs(in1 - in0) / self.i / duration / 6.0 if duration > 0 else float("nan"),
+            measured_ratio=self.measured_ratio,
+            input_direction=int(self.d_in),
+            sample_spacing_deg=spacing,
+            interpolation_weight=e_w,
+            torque=self._torque_summary(),
+            report=rec.report,
+            trace_time_s=tt - self.t_start,
+            trace_te_deg=ta - offset,
+            rev_te_deg=revs,
+            notes=notes,
+        )
+
+    def _take_grid(self) -> np.ndarray:
+        """The resampled TE of every grid point so far [deg] (the buffers are released)."""
         if self.buffer is not None:
             te_all = self.buffer[: self.n_next]
         else:
             te_all = np.concatenate(self.parts) if self.parts else np.empty(0)
         self.parts, self.buffer = [], None
-        P, N = self.P, self.N
-        M = te_all.size // P
-        t0, in0, _ = self.first
-        t1, in1, _ = self.last
-        revs_covered = abs(in1 - in0) / (360.0 * self.i)
+        return te_all
+
+    def _whole_periods(self, points: int) -> int:
+        """Whole periods (output revolutions, or hunting periods) among ``points`` grid points; at least 1."""
+        M = points // self.P
         if M < 1:
+            _, in0, _ = self.first
+            _, in1, _ = self.last
+            revs_covered = abs(in1 - in0) / (360.0 * self.i)
             what = "output revolution" if self.period_revs == 1 else f"hunting period ({self.period_revs} output revolutions)"
             raise DataError(
-                f"{rec.path}: the recording covers {revs_covered:.3g} output revolutions (the input turned "
+                f"{self.rec.path}: the recording covers {revs_covered:.3g} output revolutions (the input turned "
                 f"{abs(in1 - in0):.6g} deg, i = {self.i:g}); a synchronous average needs at least one whole {what}"
             )
-        rec.report.gap_points_excluded = self.gap_points
-        mat = te_all[: M * P].reshape(M, P)
-        has_nan = bool(self.gap_points)
-        mean = np.nanmean if has_nan else np.mean
-        notes = []
-        drift_per_rev = None
-        if drift:
-            if M < 2:
-                raise DataError(f"{rec.path}: drift removal needs at least 2 whole output revolutions, the recording has {M}")
-            with np.errstate(invalid="ignore"), warnings.catch_warnings():
-                warnings.simplefilter("ignore", RuntimeWarning)  # a revolution wholly in a gap is skipped
-                rev_means = mean(mat, axis=1)
-            ok = np.isfinite(rev_means)
-            m = np.arange(M, dtype=float)
-            b, a = np.polyfit(m[ok], rev_means[ok], 1)
-            # line through the revolution means, as a function of the grid index n = m P + c
-            mat -= (a - b * (P - 1) / (2.0 * P) + b * m)[:, None]
-            mat -= (b / P) * np.arange(P)[None, :]
-            drift_per_rev = float(b) / self.period_revs
+        return M
+
+    def _bin_average(self, mat, has_nan: bool, mean):
+        """Mean [deg] and number of periods of each bin (grid order); every bin needs data."""
+        M, P = mat.shape
         with np.errstate(invalid="ignore"), warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)  # an all-NaN bin is reported just below
             avg_c = mean(mat, axis=0)
@@ -488,41 +553,32 @@ class _Accumulator:
         if np.any(count_c == 0):
             k = int(np.flatnonzero(count_c == 0)[0])
             raise DataError(
-                f"{rec.path}: gaps in the recording leave {int(np.sum(count_c == 0))} of {P} angle bins without data "
+                f"{self.rec.path}: gaps in the recording leave {int(np.sum(count_c == 0))} of {P} angle bins without data "
                 f"(first at ring angle {((self.k0 + self.q * k) % P) * self.delta:.4g} deg); record more revolutions"
             )
+        return avg_c, count_c
+
+    def _zero_offset(self, avg_c, line, M: int):
+        """``(offset, offset_wrapped, shift)``: the mean TE removed [deg], it modulo one WG turn seen at the
+        ring [deg], and the shift of the bins to the ring angle read from the input [deg of ring angle]."""
         offset = float(avg_c.mean())
         # The grid was anchored on the first output reading, which carries that sample's TE and the
         # encoders' zero offset. The ring angle of the bins is taken from the input encoder instead,
         # theta = phi / (s i) + c, with c the whole number of WG turns (360 / (s i) each) nearest to
         # the mean of eta - phi / (s i): the input fixes the WG frame within a turn, the output
         # resolves the turn. Shift the bins by the difference and correct the phases accordingly.
-        line_mean = float(a + b * (M - 1) / 2.0) if drift else 0.0
+        line_mean = float(line[0] + line[1] * (M - 1) / 2.0) if line is not None else 0.0
         turn = 360.0 / self.signed_ratio
         mean_r = self.q * (offset + line_mean)
         c_int = turn * round(mean_r / turn)
         shift = c_int - self.r0  # [deg of ring angle]
         offset_wrapped = self.q * (mean_r - c_int)
-        avg_c = avg_c - offset
-        mat -= offset
-        # raw statistics, block-wise to keep temporaries small
-        ssq = nss = 0.0
-        cnt = 0
-        lo, hi = math.inf, -math.inf
-        B = max(1, (1 << 21) // P)
-        for r0 in range(0, M, B):
-            sub = mat[r0 : r0 + B]
-            if has_nan:
-                ssq += float(np.nansum(sub * sub))
-                nss += float(np.nansum((sub - avg_c) ** 2))
-                cnt += int(np.count_nonzero(~np.isnan(sub)))
-                lo, hi = min(lo, float(np.nanmin(sub))), max(hi, float(np.nanmax(sub)))
-            else:
-                ssq += float(np.einsum("ij,ij->", sub, sub))
-                dev = sub - avg_c
-                nss += float(np.einsum("ij,ij->", dev, dev))
-                cnt += sub.size
-                lo, hi = min(lo, float(sub.min())), max(hi, float(sub.max()))
+        return offset, offset_wrapped, shift
+
+    def _ring_order(self, avg_c, count_c, mat, shift: float):
+        """The bins re-indexed from grid order to ring angle starting near 0: ``(avg, count, revs, shift)``,
+        ``revs`` the first ``TRACE_REVOLUTIONS`` periods (float32) and ``shift`` what remains [deg]."""
+        P = self.P
         order_idx = (self.k0 + int(self.q) * np.arange(P)) % P  # bin of each column
         n_roll = int(round(shift / self.delta))
         order_idx = (order_idx + n_roll) % P  # bins re-indexed so that the ring angles start near 0
@@ -531,33 +587,13 @@ class _Accumulator:
         avg[order_idx] = avg_c
         count = np.empty(P, dtype=int)
         count[order_idx] = count_c
-        revs = np.full((min(M, TRACE_REVOLUTIONS), P), np.nan, dtype=np.float32)
+        revs = np.full((min(mat.shape[0], TRACE_REVOLUTIONS), P), np.nan, dtype=np.float32)
         revs[:, order_idx] = mat[: revs.shape[0]]
-        spec = np.fft.rfft(avg) / P
-        amp = 2.0 * np.abs(spec)
-        amp[0] = abs(spec[0])
-        if P % 2 == 0:
-            amp[-1] = abs(spec[-1])
-        orders_all = np.arange(spec.size) / self.period_revs
-        # Undo the resampling's low-pass (RigAnalysis.resampling_response) where the second-order gain
-        # is accurate (>= 0.9); above that the orders are not resolved.
-        step_mean = abs(in1 - in0) / max(1, self.samples - 1)
-        spacing = step_mean / self.i  # ring angle between samples [deg]
-        e_w = self.weight_wq / max(1, self.n_next)
-        gain = 1.0 - 0.5 * math.radians(spacing) ** 2 * e_w * orders_all**2
-        resolved = gain >= RESOLVED_GAIN
-        amp = np.where(resolved, amp / np.where(resolved, gain, 1.0), amp)
-        phase = np.degrees(np.angle(spec)) - orders_all * shift
-        phase = (phase + 180.0) % 360.0 - 180.0
-        nonsync_rms = math.sqrt(nss / cnt)
-        # Uncertainty of an order's cosine or sine coefficient from white sample noise sigma_s over the
-        # n_s samples of the averaged span: sqrt(2 sigma_s^2 / n_s). Linear resampling averages
-        # neighbouring samples, which lowers the variance on the grid by the mean of w^2 + (1 - w)^2
-        # (2/3 for uniformly spread weights) without changing the noise at low orders: undo that factor.
-        e_w = self.weight_wq / max(1, self.n_next)
-        w_factor = 1.0 - 2.0 * e_w  # mean of w^2 + (1 - w)^2
-        samples_used = cnt * self.dphi / step_mean if step_mean > 0 else cnt
-        sigma = math.sqrt(2.0 * nonsync_rms**2 / w_factor / samples_used)
+        return avg, count, revs, shift
+
+    def _listed_orders(self, orders_all, amp, phase, resolved, top: int, notes: list):
+        """The expected orders (labelled; a note for each above the resolved ones) and the ``top`` strongest
+        others, and the highest order resolved [per output revolution]."""
         nyquist_order = min(orders_all[-1], self.samples_per_rev / 2.0, float(orders_all[resolved][-1]))
         listed = {}
         for eo in expected_orders(self.design):
@@ -574,62 +610,28 @@ class _Accumulator:
             OrderComponent(float(orders_all[k]), float(amp[k]), float(phase[k]), listed[k])
             for k in sorted(listed)
         ]
-        noise_floor = float(np.median(amp[1 : max(2, int(nyquist_order * self.period_revs))]))
-        duration = t1 - t0
-        torque = None
-        if self.torque[0]:
-            n_t, s1, s2, tmin, tmax = self.torque
-            m_t = s1 / n_t
-            torque = {"mean": m_t, "std": math.sqrt(max(0.0, s2 / n_t - m_t * m_t)), "min": tmin, "max": tmax}
+        return orders, nyquist_order
+
+    def _torque_summary(self) -> dict | None:
+        """Mean, std, min and max of the torque [N m], or None without a torque column."""
+        if not self.torque[0]:
+            return None
+        n_t, s1, s2, tmin, tmax = self.torque
+        m_t = s1 / n_t
+        return {"mean": m_t, "std": math.sqrt(max(0.0, s2 / n_t - m_t * m_t)), "min": tmin, "max": tmax}
+
+    def _notes(self, M: int, points: int) -> list[str]:
+        """Notes on the sampling, the sense of rotation, the output sign and the revolutions left out."""
+        notes = []
         if self.samples_per_rev < self.N:
             notes.append(f"{self.samples_per_rev:.0f} samples per output revolution against {self.N} bins: bins are interpolated")
         if self.d_in < 0:
             notes.append("the input turned clockwise (negative); the TE sign still means output ahead in its direction of rotation")
         if self.rec.opts.invert_output:
             notes.append("output angle negated (--invert-output)")
-        if M * P < te_all.size:
-            notes.append(f"{(te_all.size - M * P) / N:.3g} output revolution(s) at the end left out (not a whole period)")
-        tt = np.concatenate(self.trace_t) if self.trace_t else np.empty(0)
-        ta = np.concatenate(self.trace_te) if self.trace_te else np.empty(0)
-        return RigAnalysis(
-            source=str(rec.path),
-            format=rec.format,
-            signed_ratio=self.signed_ratio,
-            bins_per_rev=N,
-            period_revs=self.period_revs,
-            revolutions=M * self.period_revs,
-            angle_deg=np.arange(P) * self.delta + shift,
-            sync_te_deg=avg,
-            sync_count=count,
-            orders_all=orders_all,
-            amplitude_deg=amp,
-            phase_deg=phase,
-            orders=orders,
-            te_peak_to_peak_deg=float(avg.max() - avg.min()),
-            te_rms_deg=float(np.sqrt(np.mean(avg * avg))),
-            raw_peak_to_peak_deg=hi - lo,
-            raw_rms_deg=math.sqrt(ssq / cnt),
-            nonsync_rms_deg=nonsync_rms,
-            amplitude_sigma_deg=sigma,
-            noise_floor_deg=noise_floor,
-            offset_deg=offset_wrapped,
-            drift_deg_per_rev=drift_per_rev,
-            samples=self.samples,
-            duration_s=duration,
-            sample_rate_hz=1.0 / rec.dt_nominal,
-            speed_rpm=abs(in1 - in0) / duration / 6.0 if duration > 0 else float("nan"),
-            output_speed_rpm=abs(in1 - in0) / self.i / duration / 6.0 if duration > 0 else float("nan"),
-            measured_ratio=self.measured_ratio,
-            input_direction=int(self.d_in),
-            sample_spacing_deg=spacing,
-            interpolation_weight=e_w,
-            torque=torque,
-            report=rec.report,
-            trace_time_s=tt - self.t_start,
-            trace_te_deg=ta - offset,
-            rev_te_deg=revs,
-            notes=notes,
-        )
+        if M * self.P < points:
+            notes.append(f"{(points - M * self.P) / self.N:.3g} output revolution(s) at the end left out (not a whole period)")
+        return notes
 
 
 def analyze_recording(

@@ -40,7 +40,7 @@ import numpy as np
 from swingdrive.constants import ARCSEC_PER_DEG  # noqa: E402
 from swingdrive.design import PAPER_DESIGN, Design
 from swingdrive.rig.analysis import RATIO_TOLERANCE
-from swingdrive.rig.io import ReadOptions
+from swingdrive.rig.sources import ReadOptions
 from swingdrive.rig.testio import TestDataError, read_test_recording
 
 REVERSAL_FRACTION = 0.25  # a reversal must be left by a quarter output revolution: jitter is far smaller

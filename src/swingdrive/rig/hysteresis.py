@@ -51,7 +51,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from swingdrive.exceptions import ConfigError
-from swingdrive.rig.io import ReadOptions
+from swingdrive.rig.sources import ReadOptions
 from swingdrive.rig.testio import TestDataError, read_test_recording
 
 LOST_MOTION_FRACTION = 0.03  # GB/T 40731 and the makers' catalogues: mid-points at +-3 % T_R
