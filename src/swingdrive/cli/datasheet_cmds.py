@@ -8,30 +8,12 @@ The command only parses, calls and prints.
 from __future__ import annotations
 
 from swingdrive.cli.common import add_config_argument, bounded_number, out_path, print_json, print_table
-from swingdrive.exceptions import ConfigError, DataError
-
-
-def _same_file(a, b) -> bool:
-    import os
-
-    try:
-        return os.path.samefile(a, b)
-    except OSError:
-        return os.path.realpath(a) == os.path.realpath(b)
-
-
-def _refuse_overwrite(outputs, inputs) -> None:
-    """No output may be one of the inputs (the recordings, the spec, the config): refuse before any work."""
-    for o_name, o in outputs:
-        for i_name, i in inputs:
-            if o is not None and i is not None and _same_file(o, i):
-                raise ConfigError(f"{o_name}={str(o)!r}: is the same file as {i_name}; choose another output name "
-                                  f"(an input is never overwritten)")
+from swingdrive.cli.rig_common import add_read_options, read_options, refuse_overwrite
+from swingdrive.exceptions import DataError
 
 
 def cmd_datasheet(args) -> int:
     from swingdrive.cli.common import load_config_warned
-    from swingdrive.cli.rig_cmds import _read_options
     from swingdrive.rig.datasheet import (
         HEADERS,
         datasheet_table,
@@ -46,13 +28,13 @@ def cmd_datasheet(args) -> int:
 
     html_path = out_path(args.out, "--out", (".html", ".htm"))
     pdf_path = out_path(str(html_path.with_suffix(".pdf")), "--pdf") if args.pdf else None
-    _refuse_overwrite([("--out", html_path), ("--pdf", pdf_path)],
-                      [("CONFIG", args.config), ("--hysteresis", args.hysteresis), ("--recording", args.recording), ("--spec", args.spec)])
+    refuse_overwrite([("--out", html_path), ("--pdf", pdf_path)],
+                     [("CONFIG", args.config), ("--hysteresis", args.hysteresis), ("--recording", args.recording), ("--spec", args.spec)])
     spec = read_spec(args.spec) if args.spec else None
     th = parse_thresholds(args.thresholds)
     cfg = load_config_warned(args.config)
     errors = errors_from_table(cfg.errors, cfg.design, cfg.path.parent if cfg.path else None)
-    opts = _read_options(args)
+    opts = read_options(args)
     hyst = bidi = None
     try:
         if args.hysteresis:
@@ -105,8 +87,6 @@ def cmd_datasheet(args) -> int:
 
 
 def register(subparsers) -> None:
-    from swingdrive.cli.rig_cmds import _add_read_options
-
     p = subparsers.add_parser("datasheet", help="datasheet figures: predicted, measured, against a spec (HTML, PDF)",
                               description="The drive's datasheet figures (MODEL.md sect. 9): ratio, rated torque, torque "
                                           "capacity, transmission accuracy, lost motion, hysteresis loss, rigidity, K1-K3, backlash.")
@@ -122,5 +102,5 @@ def register(subparsers) -> None:
     p.add_argument("--out", required=True, metavar="FILE.html", help="HTML page to write")
     p.add_argument("--pdf", action="store_true", help="also write a PDF next to it (same name, .pdf; ReportLab)")
     p.add_argument("--json", action="store_true", help="print the table as JSON")
-    _add_read_options(p)
+    add_read_options(p)
     p.set_defaults(func=cmd_datasheet)

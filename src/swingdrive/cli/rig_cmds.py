@@ -13,57 +13,9 @@ from __future__ import annotations
 import math
 
 from swingdrive.cli.common import bounded_number, out_path, plot_and_json, plot_path, print_json, print_table
+from swingdrive.cli.rig_common import add_read_options, config_of, read_options
 from swingdrive.constants import ARCSEC_PER_DEG, DRIVE_COMBINES, FIRST_ORDER_MODELS, LINEAR_COMBINES, MODELS
 from swingdrive.exceptions import ConfigError
-
-
-def _add_read_options(p):
-    g = p.add_argument_group("reading the recording")
-    g.add_argument("--format", dest="file_format", choices=("auto", "csv", "parquet"), default="auto", help="file format (default: from the name, checked against the content)")
-    g.add_argument("--time-col", default="time_s", help="time column [s] (default time_s)")
-    g.add_argument("--no-time", action="store_true", help="the file has no time column: use --sample-rate-hz")
-    g.add_argument("--input-col", default=None, help="input angle column (default input_deg, or input_counts with --input-lines)")
-    g.add_argument("--output-col", default=None, help="output angle column (default output_deg, or output_counts with --output-lines)")
-    g.add_argument("--torque-col", default=None, help="torque column [N m] (default torque_Nm if present)")
-    g.add_argument("--input-lines", type=bounded_number("--input-lines", integer=True, minimum=1, maximum=10**9), default=None, help="the input column holds encoder counts: grating lines per revolution")
-    g.add_argument("--output-lines", type=bounded_number("--output-lines", integer=True, minimum=1, maximum=10**9), default=None, help="the output column holds encoder counts: grating lines per revolution")
-    g.add_argument("--counts-per-line", type=bounded_number("--counts-per-line", integer=True, minimum=1, maximum=10**6), default=1, help="counts per line after interpolation/quadrature (default 1: lines = counts per revolution)")
-    g.add_argument("--counter-bits", type=int, default=None, help="width of the encoder counters [bit] (default: detect overflows)")
-    g.add_argument("--invert-output", action="store_true", help="the output encoder counts the other way round")
-    g.add_argument("--sample-rate-hz", type=bounded_number("--sample-rate-hz", unit="Hz", minimum=0, min_inclusive=False), default=None, help="sample rate [Hz] when the file has no time column")
-    g.add_argument("--chunk-rows", type=bounded_number("--chunk-rows", integer=True, minimum=1), default=None, help="rows read per chunk (default 1048576)")
-    g.add_argument("--gap-factor", type=bounded_number("--gap-factor", minimum=1, min_inclusive=False), default=None, help="a time step above this many sample periods is a gap (default 4)")
-    g.add_argument("--max-bad-fraction", type=bounded_number("--max-bad-fraction", minimum=0, maximum=0.999999), default=None, help="largest fraction of dropped rows accepted (default 0.05)")
-    g.add_argument("--quiet", "-q", action="store_true", help="no progress bar")
-
-
-def _read_options(args):
-    from swingdrive.rig.sources import DEFAULT_CHUNK_ROWS, GAP_FACTOR, MAX_BAD_FRACTION, Encoder, ReadOptions
-
-    if args.counter_bits is not None and not 8 <= args.counter_bits <= 64:
-        raise ConfigError(f"--counter-bits={args.counter_bits}: must be an integer from 8 to 64")
-    enc_in = Encoder(args.input_lines, args.counts_per_line, args.counter_bits)
-    enc_out = Encoder(args.output_lines, args.counts_per_line, args.counter_bits)
-    return ReadOptions(
-        time_col=None if args.no_time else args.time_col,
-        input_col=args.input_col,
-        output_col=args.output_col,
-        torque_col=args.torque_col,
-        input_encoder=enc_in,
-        output_encoder=enc_out,
-        sample_rate_hz=args.sample_rate_hz,
-        file_format=args.file_format,
-        chunk_rows=args.chunk_rows or DEFAULT_CHUNK_ROWS,
-        invert_output=args.invert_output,
-        gap_factor=GAP_FACTOR if args.gap_factor is None else args.gap_factor,
-        max_bad_fraction=MAX_BAD_FRACTION if args.max_bad_fraction is None else args.max_bad_fraction,
-    )
-
-
-def _load(args):
-    from swingdrive.cli.common import load_config_warned
-
-    return load_config_warned(getattr(args, "config", None))
 
 
 def _analyze(args, design):
@@ -72,7 +24,7 @@ def _analyze(args, design):
     return analyze_file(
         args.file,
         design,
-        _read_options(args),
+        read_options(args),
         drift=args.drift,
         bins_per_rev=args.bins_per_rev,
         top=args.top,
@@ -108,7 +60,7 @@ def _print_analysis(r):
 
 
 def cmd_analyze(args) -> int:
-    cfg = _load(args)
+    cfg = config_of(args)
     png = plot_path(args.plot)
     csv_path = out_path(args.csv, "--csv") if args.csv else None
     r = _analyze(args, cfg.design)
@@ -181,7 +133,7 @@ def cmd_simulate(args) -> int:
     from swingdrive.rig.synth import order_te, simulate, write_recording
     from swingdrive.rig.virtual import rig_from_options
 
-    cfg = _load(args)
+    cfg = config_of(args)
     design = cfg.design
     rig = rig_from_options(cfg.rig, vars(args))
     out_path(args.out, "--out")
@@ -215,7 +167,7 @@ def cmd_simulate(args) -> int:
 def cmd_compare(args) -> int:
     from swingdrive.rig.compare import compare_with_model
 
-    cfg = _load(args)
+    cfg = config_of(args)
     png = plot_path(args.plot)
     r = _analyze(args, cfg.design)
     c = compare_with_model(r, cfg.design, cfg.errors, model=args.model, combine=args.combine,
@@ -245,7 +197,7 @@ def cmd_compare(args) -> int:
 def cmd_identify(args) -> int:
     from swingdrive.rig.identify import identify_errors
 
-    cfg = _load(args)
+    cfg = config_of(args)
     png = plot_path(args.plot)
     groups = None if args.groups is None else [g.strip() for g in args.groups.split(",") if g.strip()]
     if groups == []:
@@ -295,7 +247,7 @@ def register(subparsers) -> None:
     a.add_argument("--plot", default=None, metavar="FILE", help="write a figure (PNG, PDF, SVG)")
     a.add_argument("--csv", default=None, metavar="FILE", help="write the synchronous average as CSV")
     _add_analysis_options(a)
-    _add_read_options(a)
+    add_read_options(a)
     a.set_defaults(func=cmd_analyze)
 
     s = sub.add_parser("simulate", help="a virtual rig recording of a config's drive and errors")
@@ -320,7 +272,7 @@ def register(subparsers) -> None:
     c.add_argument("--json", action="store_true")
     c.add_argument("--plot", default=None, metavar="FILE", help="overlay figure")
     _add_analysis_options(c)
-    _add_read_options(c)
+    add_read_options(c)
     c.set_defaults(func=cmd_compare)
 
     i = sub.add_parser("identify", help="estimate component errors from the measured TE")
@@ -336,12 +288,12 @@ def register(subparsers) -> None:
     i.add_argument("--json", action="store_true")
     i.add_argument("--plot", default=None, metavar="FILE", help="figure of the estimates")
     _add_analysis_options(i)
-    _add_read_options(i)
+    add_read_options(i)
     i.set_defaults(func=cmd_identify)
 
     from swingdrive.cli.rigtest_cmds import register_rig_tests  # hysteresis, bidirectional (issue 10)
 
-    register_rig_tests(sub, _add_read_options)
+    register_rig_tests(sub)
 
 
 def _add_analysis_options(p):

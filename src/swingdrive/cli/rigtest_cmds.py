@@ -12,6 +12,7 @@ Registered into the ``rig`` group by :mod:`swingdrive.cli.rig_cmds`. The command
 from __future__ import annotations
 
 from swingdrive.cli.common import plot_and_json, plot_path, print_json, print_table
+from swingdrive.cli.rig_common import add_read_options, config_of, read_options, refuse_overwrite
 from swingdrive.exceptions import DataError
 
 
@@ -39,15 +40,12 @@ def _print_repairs_notes(r, args) -> None:
 
 
 def cmd_hysteresis(args) -> int:
-    from swingdrive.cli.rig_cmds import _read_options
     from swingdrive.rig.hysteresis import analyze_hysteresis, parse_thresholds
 
     png = plot_path(args.plot)
-    from swingdrive.cli.datasheet_cmds import _refuse_overwrite
-
-    _refuse_overwrite([("--plot", png)], [("FILE", args.file)])
+    refuse_overwrite([("--plot", png)], [("FILE", args.file)])
     th = parse_thresholds(args.thresholds)
-    r = _tested(lambda: analyze_hysteresis(args.file, args.rated_torque, th, _read_options(args)))
+    r = _tested(lambda: analyze_hysteresis(args.file, args.rated_torque, th, read_options(args)))
     if plot_and_json(r, args, png, "swingdrive.rig.plot_tests", "plot_hysteresis"):
         return 0
     print(f"rig hysteresis: {r.source} ({r.rows_used} rows, rated torque {r.rated_torque_Nm:g} N m, "
@@ -74,15 +72,12 @@ def cmd_hysteresis(args) -> int:
 
 
 def cmd_bidirectional(args) -> int:
-    from swingdrive.cli.rig_cmds import _load, _read_options
     from swingdrive.rig.bidirectional import analyze_bidirectional
 
     png = plot_path(args.plot)
-    from swingdrive.cli.datasheet_cmds import _refuse_overwrite
-
-    _refuse_overwrite([("--plot", png)], [("FILE", args.file), ("--config", args.config)])
-    cfg = _load(args)
-    r = _tested(lambda: analyze_bidirectional(args.file, cfg.design, _read_options(args), bins_per_rev=args.bins_per_rev))
+    refuse_overwrite([("--plot", png)], [("FILE", args.file), ("--config", args.config)])
+    cfg = config_of(args)
+    r = _tested(lambda: analyze_bidirectional(args.file, cfg.design, read_options(args), bins_per_rev=args.bins_per_rev))
     if plot_and_json(r, args, png, "swingdrive.rig.plot_tests", "plot_bidirectional"):
         return 0
     print(f"rig bidirectional: {r.source} ({r.rows_used} rows; {r.runs_forward} forward and {r.runs_backward} backward run(s) "
@@ -107,9 +102,7 @@ def cmd_simulate_test(args) -> int:
     from swingdrive.te import errors_from_table
 
     path = out_path(args.out, "--out", (".csv", ".csv.gz", ".parquet", ".pq"))
-    from swingdrive.cli.datasheet_cmds import _refuse_overwrite
-
-    _refuse_overwrite([("--out", path)], [("CONFIG", args.config)])
+    refuse_overwrite([("--out", path)], [("CONFIG", args.config)])
     cfg = load_config_warned(args.config)
     errors = errors_from_table(cfg.errors, cfg.design, cfg.path.parent if cfg.path else None)
     if args.test == "hysteresis":
@@ -148,7 +141,7 @@ def cmd_simulate_test(args) -> int:
     return 0
 
 
-def register_rig_tests(sub, add_read_options) -> None:
+def register_rig_tests(sub) -> None:
     """Add ``hysteresis`` and ``bidirectional`` to the ``rig`` subcommands."""
     from swingdrive.cli.common import bounded_number
 

@@ -278,72 +278,87 @@ def datasheet_table(design=None, load=None, errors=None, *, model: str = "exact"
     rows["ratio"].predicted = float(design.ratio)
     ds = None
     if predict:
-        from swingdrive.load import datasheet
-
-        ds = datasheet(design, load, errors, model, te_wg_angle=np.zeros(1))
-        t_r = ds.rated_torque_Nm
-        rows["rated_torque_Nm"].predicted = t_r
-        if rated_torque_Nm is not None:
-            rows["rated_torque_Nm"].note = "as given (the T_R of the hysteresis test)"
-        elif ds.rated_torque_source == "rated_torque":
-            rows["rated_torque_Nm"].note = "[load] rated_torque"
-        else:
-            rows["rated_torque_Nm"].note = "= torque capacity (no [load] rated_torque)"
-        rows["torque_capacity_Nm"].predicted = ds.torque_capacity_Nm
-        rows["torque_capacity_Nm"].note = f"max Hertz pressure {ds.allowable_pressure_MPa:g} MPa"
-        rows["lost_motion_arcmin"].predicted = ds.lost_motion_arcmin
-        rows["rigidity_Nm_per_arcmin"].predicted = ds.rigidity_Nm_per_arcmin
-        rows["backlash_arcmin"].predicted = ds.backlash_arcmin
-        rows["hysteresis_loss_arcmin"].predicted = ds.backlash_arcmin
-        rows["hysteresis_loss_arcmin"].note = "predicted: frictionless model, = backlash"
-        bi = predicted_bidirectional(design, load, errors, model)
-        rows["transmission_accuracy_arcsec"].predicted = bi["transmission_accuracy_arcsec"]
-        rows["transmission_accuracy_arcsec"].note = f"at the running load {bi['load_torque_Nm']:g} N m"
-        rows["lost_motion_in_motion_arcsec"].predicted = bi["lost_motion_in_motion_arcsec"]
-        if th:
-            if not (0 < th[0] < th[1] < t_r):
-                raise ConfigError(f"--thresholds={th[0]:g},{th[1]:g}: need 0 < T1 < T2 < rated torque {t_r:.6g} N m")
-            for key, k in zip(("k1_Nm_per_arcmin", "k2_Nm_per_arcmin", "k3_Nm_per_arcmin"),
-                              predicted_k(design, load, errors, model, t_r, th)):
-                rows[key].predicted = float(k)
-        cond["rated_torque_Nm"] = t_r
-        notes.extend(ds.warnings)
-        notes.append(f"predicted lost motion: the largest over {ds.wg_angle.size} WG positions; rigidity: their mean")
+        ds = _predicted_rows(rows, design, load, errors, model, th, rated_torque_Nm is not None, notes)
+        cond["rated_torque_Nm"] = ds.rated_torque_Nm
     else:
         notes.append("predicted figures not computed (measured only)")
     if hysteresis is not None:
-        h = hysteresis
-        rows["lost_motion_arcmin"].measured = h.lost_motion_arcmin
-        rows["hysteresis_loss_arcmin"].measured = h.hysteresis_loss_arcmin
-        rows["rigidity_Nm_per_arcmin"].measured = h.rigidity_Nm_per_arcmin
-        rows["hysteresis_repeatability_arcmin"].measured = h.repeatability_arcmin
-        rows["rated_torque_Nm"].measured = h.rated_torque_Nm
-        if not rows["rated_torque_Nm"].note:
-            rows["rated_torque_Nm"].note = "measured column: the T_R the test was run to"
-        if h.k_Nm_per_arcmin:
-            for key, k in zip(("k1_Nm_per_arcmin", "k2_Nm_per_arcmin", "k3_Nm_per_arcmin"), h.k_Nm_per_arcmin):
-                rows[key].measured = k
-        cond["hysteresis_test"] = h.source
-        if ds is not None and abs(h.rated_torque_Nm / ds.rated_torque_Nm - 1) > 1e-6:
-            notes.append(f"the hysteresis test ran to T_R = {h.rated_torque_Nm:g} N m, the prediction uses {ds.rated_torque_Nm:.6g} N m: "
-                         f"lost motion and rigidity are read at different torques")
-        rows["backlash_arcmin"].note = "a loaded loop does not separate backlash from friction: not measured"
+        _hysteresis_rows(rows, hysteresis, ds, notes)
+        cond["hysteresis_test"] = hysteresis.source
     if bidirectional is not None:
-        b = bidirectional
-        if hasattr(b, "transmission_accuracy_arcsec"):
-            rows["transmission_accuracy_arcsec"].measured = b.transmission_accuracy_arcsec
-            rows["lost_motion_in_motion_arcsec"].measured = b.lost_motion_in_motion_arcsec
-            rows["te_repeatability_arcsec"].measured = b.repeatability_arcsec
-            rows["ratio"].measured = abs(b.measured_ratio)
-        else:  # a one-way rig analysis
-            rows["transmission_accuracy_arcsec"].measured = b.te_peak_to_peak_deg * 3600.0
-            rows["ratio"].measured = abs(b.measured_ratio)
-            notes.append("the TE recording turns one way: transmission accuracy from its synchronous average; no lost motion in motion")
-        cond["te_test"] = b.source
+        _bidirectional_rows(rows, bidirectional, notes)
+        cond["te_test"] = bidirectional.source
     for key, (lo, hi) in (spec or {}).items():
         rows[key].spec_min, rows[key].spec_max = lo, hi
     keep = [r for r in rows.values() if r.predicted is not None or r.measured is not None or r.spec_min is not None or r.spec_max is not None]
     return DatasheetTable(keep, cond, notes, ds, hysteresis, bidirectional)
+
+
+def _predicted_rows(rows: dict, design, load, errors, model: str, th, rated_given: bool, notes: list):
+    """Fill the predicted column (:func:`swingdrive.load.datasheet`, :func:`predicted_bidirectional`,
+    :func:`predicted_k` when thresholds ``th`` [N m] are given); returns the model's ``Datasheet``."""
+    from swingdrive.load import datasheet
+
+    ds = datasheet(design, load, errors, model, te_wg_angle=np.zeros(1))
+    t_r = ds.rated_torque_Nm
+    rows["rated_torque_Nm"].predicted = t_r
+    if rated_given:
+        rows["rated_torque_Nm"].note = "as given (the T_R of the hysteresis test)"
+    elif ds.rated_torque_source == "rated_torque":
+        rows["rated_torque_Nm"].note = "[load] rated_torque"
+    else:
+        rows["rated_torque_Nm"].note = "= torque capacity (no [load] rated_torque)"
+    rows["torque_capacity_Nm"].predicted = ds.torque_capacity_Nm
+    rows["torque_capacity_Nm"].note = f"max Hertz pressure {ds.allowable_pressure_MPa:g} MPa"
+    rows["lost_motion_arcmin"].predicted = ds.lost_motion_arcmin
+    rows["rigidity_Nm_per_arcmin"].predicted = ds.rigidity_Nm_per_arcmin
+    rows["backlash_arcmin"].predicted = ds.backlash_arcmin
+    rows["hysteresis_loss_arcmin"].predicted = ds.backlash_arcmin
+    rows["hysteresis_loss_arcmin"].note = "predicted: frictionless model, = backlash"
+    bi = predicted_bidirectional(design, load, errors, model)
+    rows["transmission_accuracy_arcsec"].predicted = bi["transmission_accuracy_arcsec"]
+    rows["transmission_accuracy_arcsec"].note = f"at the running load {bi['load_torque_Nm']:g} N m"
+    rows["lost_motion_in_motion_arcsec"].predicted = bi["lost_motion_in_motion_arcsec"]
+    if th:
+        if not (0 < th[0] < th[1] < t_r):
+            raise ConfigError(f"--thresholds={th[0]:g},{th[1]:g}: need 0 < T1 < T2 < rated torque {t_r:.6g} N m")
+        for key, k in zip(("k1_Nm_per_arcmin", "k2_Nm_per_arcmin", "k3_Nm_per_arcmin"),
+                          predicted_k(design, load, errors, model, t_r, th)):
+            rows[key].predicted = float(k)
+    notes.extend(ds.warnings)
+    notes.append(f"predicted lost motion: the largest over {ds.wg_angle.size} WG positions; rigidity: their mean")
+    return ds
+
+
+def _hysteresis_rows(rows: dict, h, ds, notes: list) -> None:
+    """Fill the measured column from a :class:`~swingdrive.rig.hysteresis.HysteresisResult` ``h``."""
+    rows["lost_motion_arcmin"].measured = h.lost_motion_arcmin
+    rows["hysteresis_loss_arcmin"].measured = h.hysteresis_loss_arcmin
+    rows["rigidity_Nm_per_arcmin"].measured = h.rigidity_Nm_per_arcmin
+    rows["hysteresis_repeatability_arcmin"].measured = h.repeatability_arcmin
+    rows["rated_torque_Nm"].measured = h.rated_torque_Nm
+    if not rows["rated_torque_Nm"].note:
+        rows["rated_torque_Nm"].note = "measured column: the T_R the test was run to"
+    if h.k_Nm_per_arcmin:
+        for key, k in zip(("k1_Nm_per_arcmin", "k2_Nm_per_arcmin", "k3_Nm_per_arcmin"), h.k_Nm_per_arcmin):
+            rows[key].measured = k
+    if ds is not None and abs(h.rated_torque_Nm / ds.rated_torque_Nm - 1) > 1e-6:
+        notes.append(f"the hysteresis test ran to T_R = {h.rated_torque_Nm:g} N m, the prediction uses {ds.rated_torque_Nm:.6g} N m: "
+                     f"lost motion and rigidity are read at different torques")
+    rows["backlash_arcmin"].note = "a loaded loop does not separate backlash from friction: not measured"
+
+
+def _bidirectional_rows(rows: dict, b, notes: list) -> None:
+    """Fill the measured column from a TE test: a bidirectional result, or a one-way rig analysis."""
+    if hasattr(b, "transmission_accuracy_arcsec"):
+        rows["transmission_accuracy_arcsec"].measured = b.transmission_accuracy_arcsec
+        rows["lost_motion_in_motion_arcsec"].measured = b.lost_motion_in_motion_arcsec
+        rows["te_repeatability_arcsec"].measured = b.repeatability_arcsec
+        rows["ratio"].measured = abs(b.measured_ratio)
+    else:  # a one-way rig analysis
+        rows["transmission_accuracy_arcsec"].measured = b.te_peak_to_peak_deg * 3600.0
+        rows["ratio"].measured = abs(b.measured_ratio)
+        notes.append("the TE recording turns one way: transmission accuracy from its synchronous average; no lost motion in motion")
 
 
 # --- layout -----------------------------------------------------------------------------------------

@@ -258,44 +258,30 @@ def _read_branch(smooth, torque, angle, a, b, tau, rising, w):
 
 
 def analyze_hysteresis_data(data: dict, rated_torque_Nm: float, thresholds_Nm=None) -> HysteresisResult:
-    """Figures of a hysteresis test from read columns (see :func:`analyze_hysteresis`)."""
+    """Figures of a hysteresis test from read columns (see :func:`analyze_hysteresis`).
+
+    Parameters
+    ----------
+    data : dict
+        From :func:`~swingdrive.rig.testio.read_test_recording`: ``torque_Nm`` [N m], ``output_deg``
+        [deg], ``source`` and optionally ``rows_read``, ``rows_used``, ``repairs``.
+    rated_torque_Nm : float
+        ``T_R`` [N m].
+    thresholds_Nm : (float, float), optional
+        ``T1, T2`` [N m] for K1, K2, K3.
+
+    Returns
+    -------
+    HysteresisResult
+    """
     T_R = _check_rated(rated_torque_Nm)
     th = _check_thresholds(thresholds_Nm, T_R)
     src = data["source"]
-    torque = np.asarray(data["torque_Nm"], float)
-    angle = np.asarray(data["output_deg"], float) * 60.0  # [arcmin]
     notes = []
-    k_smooth = smoothing_width(torque, T_R)
-    spikes = torque_spikes(torque, T_R, k_smooth)
-    if spikes.any():
-        keep = ~spikes
-        torque, angle = torque[keep], angle[keep]
-        notes.append(f"removed {int(spikes.sum())} torque spike(s) (a sample more than {SPIKE_FRACTION * 100:g} % T_R and 8 robust "
-                     f"sigmas off the smoothed torque)")
-    hi, lo = float(torque.max()), float(torque.min())
-    if hi < MIN_REACH * T_R or lo > -MIN_REACH * T_R:
-        raise TestDataError(
-            f"{src}: the torque runs from {lo:.4g} to {hi:.4g} N m and never reaches "
-            f"{'+' if hi < MIN_REACH * T_R else '-'}{MIN_REACH * 100:.0f} % of the rated torque (--rated-torque {T_R:g} N m); "
-            f"the hysteresis test ramps through +-T_R both ways (check --rated-torque and the torque column's unit)"
-        )
+    torque, angle, k_smooth = _despiked(np.asarray(data["torque_Nm"], float), np.asarray(data["output_deg"], float) * 60.0,
+                                        T_R, src, notes)  # angle [arcmin]
     turns, smooth = find_turning_points(torque, T_R, k_smooth)
-    branches = []
-    for p, q in zip(turns[:-1], turns[1:]):
-        branches.append((int(p), int(q), bool(smooth[q] > smooth[p])))
-    n_up = sum(1 for b in branches if b[2])
-    n_down = len(branches) - n_up
-    if n_up < 1 or n_down < 1:
-        raise TestDataError(
-            f"{src}: found {len(turns)} turning point(s), {n_up} loading and {n_down} unloading branch(es) between them; "
-            f"the hysteresis test needs at least one loading and one unloading branch from turning point to turning point "
-            f"(e.g. 0 -> +T_R -> -T_R -> +T_R)"
-        )
-    cycles = [(branches[j], branches[j + 1]) for j in range(0, len(branches) - 1, 2)]
-    if len(branches) % 2:
-        notes.append("the last branch has no partner to make a cycle and is not used")
-    if turns[0] > 0:
-        notes.append(f"the first {turns[0]} samples (from rest to the first turning point: the virgin curve) are not used")
+    cycles = _cycles(turns, smooth, src, notes)
     pos_peaks = [float(smooth[i]) for i in turns if smooth[i] > 0]
     neg_peaks = [float(-smooth[i]) for i in turns if smooth[i] < 0]
     top_pos = min(T_R, min(pos_peaks))
@@ -312,75 +298,20 @@ def analyze_hysteresis_data(data: dict, rated_torque_Nm: float, thresholds_Nm=No
     if th:
         levels |= {th[0], th[1], -th[0], -th[1]}
     levels = sorted(levels)
-    w = WINDOW_FRACTION * T_R
-    sign = 1
-    reading = np.empty((len(cycles), 2, len(levels)))
-    for c, pair in enumerate(cycles):
-        for a, b, rising in pair:
-            for k, tau in enumerate(levels):
-                v = _read_branch(smooth, torque, angle, a, b, tau, rising, w)
-                if v is None:
-                    raise TestDataError(
-                        f"{src}: the {'loading' if rising else 'unloading'} branch of cycle {c + 1} has fewer than "
-                        f"{MIN_WINDOW_SAMPLES} samples within {w:.3g} N m of {tau:.4g} N m: sample faster or ramp slower"
-                    )
-                reading[c, 0 if rising else 1, k] = v
-    mean = reading.mean(axis=0)
     lv = np.asarray(levels)
-    if mean[:, -1].mean() < mean[:, 0].mean():  # the angle must grow with the torque
-        sign = -1
-        reading = -reading
-        angle = -angle
-        mean = -mean
-        notes.append("the angle falls as the torque rises: read with its sign reversed (or pass --invert-output)")
-    k0 = int(np.argmin(np.abs(lv)))
-    centre = 0.5 * (mean[0, k0] + mean[1, k0])  # the loop's centre at zero torque: the encoder's zero is arbitrary
-    reading = reading - centre
-    mean = mean - centre
-    angle = angle - centre
+    reading = _read_cycles(cycles, smooth, torque, angle, levels, WINDOW_FRACTION * T_R, src)
+    sign, centre, reading, mean, angle = _centred(reading, angle, lv, notes)
     mid = 0.5 * (mean[0] + mean[1])
-
-    def m(tau):
-        return float(mid[int(np.argmin(np.abs(lv - tau)))])
-
-    def figures(rd):
-        md = 0.5 * (rd[0] + rd[1])
-
-        def mm(tau):
-            return float(md[int(np.argmin(np.abs(lv - tau)))])
-
-        lm = mm(LOST_MOTION_FRACTION * T_R) - mm(-LOST_MOTION_FRACTION * T_R)
-        k0 = int(np.argmin(np.abs(lv)))
-        hl = float(rd[1, k0] - rd[0, k0])
-        lo_t = RIGIDITY_FROM * T_R
-        dp, dn = mm(top_pos) - mm(lo_t), mm(-lo_t) - mm(-top_neg)
-        halves = ((top_pos - lo_t) / dp if dp > 0 else math.inf, (top_neg - lo_t) / dn if dn > 0 else math.inf)
-        rig = 0.5 * (halves[0] + halves[1])
-        return lm, hl, rig, halves, mm
-
-    lm, hl, rig, halves, _ = figures(mean)
-    k_vals = None
-    if th:
-        bounds = [0.0, th[0], th[1], T_R]
-        k_vals = []
-        for lo_b, hi_b in zip(bounds[:-1], bounds[1:]):
-            hi_p = min(hi_b, top_pos)
-            hi_n = min(hi_b, top_neg)
-            d_p, d_n = m(hi_p) - m(lo_b), m(-lo_b) - m(-hi_n)
-            k_vals.append(0.5 * ((hi_p - lo_b) / d_p + (hi_n - lo_b) / d_n) if d_p > 0 and d_n > 0 else math.inf)
-        k_vals = tuple(k_vals)
+    tops = (T_R, top_pos, top_neg)
+    lm, hl, rig, halves = _figures(mean, lv, tops)
     per_cycle = []
     for c in range(len(cycles)):
-        lm_c, hl_c, rig_c, _, _ = figures(reading[c])
+        lm_c, hl_c, rig_c, _ = _figures(reading[c], lv, tops)
         per_cycle.append({"cycle": c + 1, "lost_motion_arcmin": lm_c, "hysteresis_loss_arcmin": hl_c, "rigidity_Nm_per_arcmin": rig_c})
     rep = float((reading.max(axis=0) - reading.min(axis=0)).max()) if len(cycles) > 1 else None
     if rep is None:
         notes.append("one cycle: the repeatability needs two or more")
-    used_lo, used_hi = cycles[0][0][0], cycles[-1][-1][1]
-    keep = slice(used_lo, used_hi + 1, max(1, (used_hi - used_lo + 1) // PLOT_POINTS))
-    cyc = np.zeros(used_hi + 1 - used_lo, np.int16)
-    for c, pair in enumerate(cycles):
-        cyc[pair[0][0] - used_lo: pair[-1][1] + 1 - used_lo] = c + 1
+    keep, cyc = _plot_samples(cycles)
     return HysteresisResult(
         source=src,
         rated_torque_Nm=T_R,
@@ -390,7 +321,7 @@ def analyze_hysteresis_data(data: dict, rated_torque_Nm: float, thresholds_Nm=No
         rigidity_halves_Nm_per_arcmin=halves,
         rigidity_range_Nm=(RIGIDITY_FROM * T_R, min(top_pos, top_neg)),
         thresholds_Nm=th,
-        k_Nm_per_arcmin=k_vals,
+        k_Nm_per_arcmin=_k_values(mid, lv, th, tops) if th else None,
         repeatability_arcmin=rep,
         cycles_used=len(cycles),
         per_cycle=per_cycle,
@@ -406,6 +337,124 @@ def analyze_hysteresis_data(data: dict, rated_torque_Nm: float, thresholds_Nm=No
         loop_angle_arcmin=angle[keep].copy(),
         loop_cycle=cyc[:: keep.step].copy(),
     )
+
+
+def _despiked(torque, angle, T_R: float, src: str, notes: list):
+    """``(torque, angle, k)`` without the torque spikes (a note says how many), and the smoothing width ``k``;
+    a test whose torque does not reach +-50 % ``T_R`` is refused."""
+    k_smooth = smoothing_width(torque, T_R)
+    spikes = torque_spikes(torque, T_R, k_smooth)
+    if spikes.any():
+        keep = ~spikes
+        torque, angle = torque[keep], angle[keep]
+        notes.append(f"removed {int(spikes.sum())} torque spike(s) (a sample more than {SPIKE_FRACTION * 100:g} % T_R and 8 robust "
+                     f"sigmas off the smoothed torque)")
+    hi, lo = float(torque.max()), float(torque.min())
+    if hi < MIN_REACH * T_R or lo > -MIN_REACH * T_R:
+        raise TestDataError(
+            f"{src}: the torque runs from {lo:.4g} to {hi:.4g} N m and never reaches "
+            f"{'+' if hi < MIN_REACH * T_R else '-'}{MIN_REACH * 100:.0f} % of the rated torque (--rated-torque {T_R:g} N m); "
+            f"the hysteresis test ramps through +-T_R both ways (check --rated-torque and the torque column's unit)"
+        )
+    return torque, angle, k_smooth
+
+
+def _cycles(turns, smooth, src: str, notes: list) -> list:
+    """Pairs of branches ``((a, b, rising), (a, b, rising))`` from turning point to turning point."""
+    branches = []
+    for p, q in zip(turns[:-1], turns[1:]):
+        branches.append((int(p), int(q), bool(smooth[q] > smooth[p])))
+    n_up = sum(1 for b in branches if b[2])
+    n_down = len(branches) - n_up
+    if n_up < 1 or n_down < 1:
+        raise TestDataError(
+            f"{src}: found {len(turns)} turning point(s), {n_up} loading and {n_down} unloading branch(es) between them; "
+            f"the hysteresis test needs at least one loading and one unloading branch from turning point to turning point "
+            f"(e.g. 0 -> +T_R -> -T_R -> +T_R)"
+        )
+    cycles = [(branches[j], branches[j + 1]) for j in range(0, len(branches) - 1, 2)]
+    if len(branches) % 2:
+        notes.append("the last branch has no partner to make a cycle and is not used")
+    if turns[0] > 0:
+        notes.append(f"the first {turns[0]} samples (from rest to the first turning point: the virgin curve) are not used")
+    return cycles
+
+
+def _read_cycles(cycles, smooth, torque, angle, levels, w: float, src: str) -> np.ndarray:
+    """Angle [arcmin] of each cycle's loading (0) and unloading (1) branch at each torque level [N m]."""
+    reading = np.empty((len(cycles), 2, len(levels)))
+    for c, pair in enumerate(cycles):
+        for a, b, rising in pair:
+            for k, tau in enumerate(levels):
+                v = _read_branch(smooth, torque, angle, a, b, tau, rising, w)
+                if v is None:
+                    raise TestDataError(
+                        f"{src}: the {'loading' if rising else 'unloading'} branch of cycle {c + 1} has fewer than "
+                        f"{MIN_WINDOW_SAMPLES} samples within {w:.3g} N m of {tau:.4g} N m: sample faster or ramp slower"
+                    )
+                reading[c, 0 if rising else 1, k] = v
+    return reading
+
+
+def _centred(reading, angle, lv, notes: list):
+    """``(sign, centre, reading, mean, angle)``: readings, their mean over the cycles and the angles [arcmin]
+    turned to grow with the torque (``sign`` -1 if they had to be negated) and measured from the loop's
+    centre at zero torque, ``centre`` [arcmin]."""
+    sign = 1
+    mean = reading.mean(axis=0)
+    if mean[:, -1].mean() < mean[:, 0].mean():  # the angle must grow with the torque
+        sign = -1
+        reading = -reading
+        angle = -angle
+        mean = -mean
+        notes.append("the angle falls as the torque rises: read with its sign reversed (or pass --invert-output)")
+    k0 = int(np.argmin(np.abs(lv)))
+    centre = 0.5 * (mean[0, k0] + mean[1, k0])  # the loop's centre at zero torque: the encoder's zero is arbitrary
+    return sign, centre, reading - centre, mean - centre, angle - centre
+
+
+def _at(curve, lv, tau: float) -> float:
+    """``curve`` [arcmin] at the torque level of ``lv`` [N m] nearest to ``tau``."""
+    return float(curve[int(np.argmin(np.abs(lv - tau)))])
+
+
+def _figures(rd, lv, tops):
+    """Lost motion, hysteresis loss [arcmin], rigidity and its two halves [N m/arcmin] of the readings
+    ``rd`` (branch x level, [arcmin]); ``tops`` = (T_R, top of the positive half, of the negative) [N m]."""
+    T_R, top_pos, top_neg = tops
+    md = 0.5 * (rd[0] + rd[1])
+    lm = _at(md, lv, LOST_MOTION_FRACTION * T_R) - _at(md, lv, -LOST_MOTION_FRACTION * T_R)
+    k0 = int(np.argmin(np.abs(lv)))
+    hl = float(rd[1, k0] - rd[0, k0])
+    lo_t = RIGIDITY_FROM * T_R
+    dp, dn = _at(md, lv, top_pos) - _at(md, lv, lo_t), _at(md, lv, -lo_t) - _at(md, lv, -top_neg)
+    halves = ((top_pos - lo_t) / dp if dp > 0 else math.inf, (top_neg - lo_t) / dn if dn > 0 else math.inf)
+    rig = 0.5 * (halves[0] + halves[1])
+    return lm, hl, rig, halves
+
+
+def _k_values(mid, lv, th, tops) -> tuple:
+    """K1, K2, K3 [N m/arcmin]: mid-line secants over 0..T1, T1..T2, T2..T_R, both halves averaged."""
+    T_R, top_pos, top_neg = tops
+    bounds = [0.0, th[0], th[1], T_R]
+    k_vals = []
+    for lo_b, hi_b in zip(bounds[:-1], bounds[1:]):
+        hi_p = min(hi_b, top_pos)
+        hi_n = min(hi_b, top_neg)
+        d_p, d_n = _at(mid, lv, hi_p) - _at(mid, lv, lo_b), _at(mid, lv, -lo_b) - _at(mid, lv, -hi_n)
+        k_vals.append(0.5 * ((hi_p - lo_b) / d_p + (hi_n - lo_b) / d_n) if d_p > 0 and d_n > 0 else math.inf)
+    return tuple(k_vals)
+
+
+def _plot_samples(cycles):
+    """The slice of the used samples kept for the figure (at most about ``PLOT_POINTS``) and the cycle
+    number of each used sample."""
+    used_lo, used_hi = cycles[0][0][0], cycles[-1][-1][1]
+    keep = slice(used_lo, used_hi + 1, max(1, (used_hi - used_lo + 1) // PLOT_POINTS))
+    cyc = np.zeros(used_hi + 1 - used_lo, np.int16)
+    for c, pair in enumerate(cycles):
+        cyc[pair[0][0] - used_lo: pair[-1][1] + 1 - used_lo] = c + 1
+    return keep, cyc
 
 
 def _check_rated(rated):
