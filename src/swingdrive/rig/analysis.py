@@ -473,6 +473,7 @@ class _Accumulator:
         e_w = self.weight_wq / max(1, self.n_next)
         orders_all, amp, phase, resolved = order_spectrum(avg, self.period_revs, shift, spacing, e_w)
         nonsync_rms = math.sqrt(raw["nss"] / raw["cnt"])
+        samples_used = raw["cnt"] * self.dphi / step_mean if step_mean > 0 else raw["cnt"]  # over the averaged span
         notes = []
         orders, nyquist_order = self._listed_orders(orders_all, amp, phase, resolved, top, notes)
         noise_floor = float(np.median(amp[1 : max(2, int(nyquist_order * self.period_revs))]))
@@ -499,7 +500,7 @@ class _Accumulator:
             raw_peak_to_peak_deg=raw["hi"] - raw["lo"],
             raw_rms_deg=math.sqrt(raw["ssq"] / raw["cnt"]),
             nonsync_rms_deg=nonsync_rms,
-            amplitude_sigma_deg=coefficient_sigma(nonsync_rms, raw["cnt"] * self.dphi / step_mean if step_mean > 0 else raw["cnt"], e_w),
+            amplitude_sigma_deg=coefficient_sigma(nonsync_rms, samples_used, e_w),
             noise_floor_deg=noise_floor,
             offset_deg=offset_wrapped,
             drift_deg_per_rev=None if line is None else float(line[1]) / self.period_revs,

@@ -221,8 +221,9 @@ class _Rows:
 class Recording:
     """A rig recording opened for chunked reading.
 
-    Use :func:`open_recording` (file) or :meth:`from_arrays` (in memory). Iterating
-    :meth:`chunks` reads the data once, cleans and unwraps it and fills :attr:`report`.
+    Use :func:`~swingdrive.rig.io.open_recording` (file) or :meth:`from_arrays` (in memory). Iterating
+    :meth:`chunks` reads the data once, cleans and unwraps it (the steps of the module docstring) and
+    fills :attr:`report`.
     """
 
     def __init__(self, source, opts: ReadOptions):
