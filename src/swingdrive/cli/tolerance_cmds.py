@@ -60,16 +60,15 @@ def _progress(args):
 
 
 def _tolerance_spec(cfg):
-    from swingdrive.analysis.tolerance import tolerances_from_table
+    from swingdrive.config import tolerances_from_table
 
     return tolerances_from_table(cfg.tolerances, cfg.design)
 
 
 def _save(fig, path):
-    import matplotlib.pyplot as plt
+    from swingdrive.plot import save_figure
 
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    save_figure(fig, path, dpi=120, where="--plot", tight=False, close=True, formats=None)
 
 
 def cmd_tolerance(args) -> int:
@@ -171,7 +170,7 @@ def cmd_sensitivity(args) -> int:
     png_path = plot_path(args.plot)
     if args.method == "oat":
         from swingdrive.analysis.sensitivity import one_at_a_time
-        from swingdrive.te import errors_from_table
+        from swingdrive.config import errors_from_table
 
         errors = None
         if cfg.errors:
