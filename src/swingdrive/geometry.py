@@ -48,10 +48,12 @@ def cross(a, b):
 
 
 def dot(a, b):
+    """2-D dot product ``a . b = a_x b_x + a_y b_y`` over the trailing axis (broadcasting)."""
     return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1]
 
 
 def unit(vec):
+    """Unit vectors ``vec / |vec|`` along the trailing axis (dimensionless; ``vec`` in any unit)."""
     return vec / np.linalg.norm(vec, axis=-1, keepdims=True)
 
 
@@ -99,7 +101,7 @@ def pin_radius(design, beta):
 
 
 def member_rate(design, member: str) -> float:
-    """Body rotation per unit phase: ``1/Zh`` for the wave generator, ``s/Zk`` for the ring."""
+    """Body rotation per unit phase [rad/rad]: ``1/Zh`` for the wave generator, ``s/Zk`` for the ring."""
     if member == "wg":
         return 1.0 / design.waves
     if member == "ring":
@@ -108,7 +110,7 @@ def member_rate(design, member: str) -> float:
 
 
 def relative_tangent(design, u, member: str):
-    """Velocity of the pin relative to a member, per unit phase, in the fixed frame (tooth 0).
+    """Velocity of the pin relative to a member per unit phase ``u`` [rad], in the fixed frame (tooth 0) [mm/rad].
 
     ``dX/du - c J X`` with ``c`` = :func:`member_rate`: the tangent of the member's pitch curve
     rotated into the fixed frame. The contact normal is perpendicular to it.
@@ -134,7 +136,7 @@ def pitch_normal(design, tangent, member: str):
 
 
 def pitch_curve(design, u, member: str):
-    """Pitch curve of a member in its body frame, with its first two derivatives (Wei 2020 sect. 2; MODEL.md sect. 4).
+    """Pitch curve of a member in its body frame, with its first two derivatives (Wei 2020, sect. 2; MODEL.md sect. 4).
 
     ``Q(u) = Rot(-u/Zh) X(u)`` (wave generator, one lobe per 2 pi of ``u``),
     ``P(u) = Rot(-s u/Zk) X(u)`` (ring, one tooth space per 2 pi of ``u``).
@@ -231,25 +233,31 @@ class ProfileChecks:
 
     @property
     def ring_undercut(self) -> bool:
+        """True if the ring pitch curve's smallest radius of curvature is below the roller radius."""
         return self.ring_min_curvature_radius_mm < self.roller_radius_mm
 
     @property
     def wg_undercut(self) -> bool:
+        """True if the WG pitch curve's smallest radius of curvature is below the roller radius."""
         return self.wg_min_curvature_radius_mm < self.roller_radius_mm
 
     @property
     def undercut(self) -> bool:
+        """True if either profile (ring or wave generator) is undercut."""
         return self.ring_undercut or self.wg_undercut
 
     @property
     def ring_undercut_margin_mm(self) -> float:
+        """Ring pitch-curve radius of curvature minus roller radius [mm]; negative means undercut."""
         return self.ring_min_curvature_radius_mm - self.roller_radius_mm
 
     @property
     def wg_undercut_margin_mm(self) -> float:
+        """WG pitch-curve radius of curvature minus roller radius [mm]; negative means undercut."""
         return self.wg_min_curvature_radius_mm - self.roller_radius_mm
 
     def messages(self) -> list[str]:
+        """One readable line per undercut profile (radii in [mm]); empty if neither is undercut."""
         out = []
         if self.ring_undercut:
             out.append(
@@ -271,7 +279,7 @@ def _min_radius(kappa):
 
 
 def profile_checks(design, samples: int = CYCLE_SAMPLES) -> ProfileChecks:
-    """Radii of curvature that decide undercut, sampled over one full tooth cycle."""
+    """Radii of curvature [mm] that decide undercut, sampled at ``samples`` phases over one full tooth cycle."""
     u = np.linspace(0.0, 2.0 * np.pi, samples, endpoint=False)
     ring = _min_radius(outward_curvature(design, u, "ring"))
     wg = _min_radius(-outward_curvature(design, u, "wg"))
@@ -319,7 +327,7 @@ class Clearances:
 
 
 def clearances(design, samples: int = 720) -> Clearances:
-    """Clearances between neighbouring rollers and rods and between a rod and the WG.
+    """Clearances [mm] between neighbouring rollers and rods and between a rod and the WG.
 
     Computed over one full WG revolution divided into ``samples`` steps, for tooth 0 against its
     neighbour 1 (every pair of neighbours sees the same relative motion, shifted in time):
@@ -377,43 +385,6 @@ def _rod_wg_clearance(design, phi, o1, o2) -> float:
     return float((np.linalg.norm(body, axis=-1) - rad_wg).min())
 
 
-def check_clearances(design, samples: int = 720) -> None:
-    """Raise :class:`DesignError` if neighbouring rollers or rods collide, or a rod cuts the WG.
-
-    The clearances are those of :func:`clearances`; each must be positive.
-    """
-    c = clearances(design, samples)
-    r = design.roller_radius
-    rc, zh, zb = design.distribution_radius, design.waves, design.movable_teeth
-    if c.roller_gap_mm <= 0.0:
-        from swingdrive.design import _culprits, _named
-
-        names = _culprits(design, ("ring_teeth", "waves", "distribution_radius", "roller_radius"),
-                          lambda d: 2.0 * d.distribution_radius * math.sin(math.pi / max(d.movable_teeth, 1))
-                          > 2.0 * d.roller_radius)  # order only: pivot spacing against a roller diameter
-        raise DesignError(
-            f"{_named(design, names, 'mm')}: neighbouring rollers collide, their centres come within "
-            f"{c.roller_gap_mm + 2.0 * r:.3f} mm < 2 roller_radius = {2 * r:g} mm (fewer movable_teeth = ring_teeth - waves "
-            f"= {zb}, a larger distribution_radius or a smaller roller_radius)"
-        )
-    if c.roller_rod_mm <= 0.0:
-        raise DesignError(
-            f"roller_radius={r:g} mm, ring_teeth={design.ring_teeth}, waves={zh}, distribution_radius={rc:g} mm: "
-            f"a roller hits the neighbouring swing rod, clearance {c.roller_rod_mm:.3f} mm <= 0 (fewer movable_teeth "
-            f"= {zb}, a larger distribution_radius or a smaller roller_radius)"
-        )
-    if c.rods_cross:
-        raise DesignError(
-            f"rod_length={design.rod_length:g} mm: neighbouring swing rods cross during the cycle "
-            f"(fewer movable_teeth, a shorter rod or a smaller swing_coefficient)"
-        )
-    if c.rod_wg_mm <= 0.0:
-        raise DesignError(
-            f"rod_length={design.rod_length:g} mm: the swing rod cuts into the wave generator "
-            f"(penetration {-c.rod_wg_mm:.3f} mm); lengthen rod_length or reduce base_radius"
-        )
-
-
 # --- undercut limit of the swing coefficient ----------------------------------------------------
 
 
@@ -435,8 +406,8 @@ def undercut_limit(design, member: str = "ring", samples: int = CYCLE_SAMPLES) -
     All other dimensions are those of ``design``. The smallest pitch-curve radius of curvature on
     the offset side (:func:`profile_checks`) falls as ``A`` grows (a larger swing sharpens the ring
     tooth tip); the limit is where it equals the roller radius ``r``, found by bracketing on a grid
-    and then bisection (Wei 2020 sect. 5 and MODEL.md sect. 3: the authors choose ``A`` as large
-    as this rule allows). Searched up to the swing rule ``beta0 + 2 A < pi``; returns ``inf`` if
+    and then bisection (MODEL.md sect. 3: Wei 2020, sect. 5 takes ``A = 0.18`` from its ref. [17],
+    the authors' profile-design paper (ICIRA 2019), which chooses ``A`` as large as this rule allows). Searched up to the swing rule ``beta0 + 2 A < pi``; returns ``inf`` if
     the member never undercuts in that range, ``0.0`` if it undercuts for every ``A``.
 
     Parameters

@@ -53,7 +53,7 @@ VARIABLE_UNITS = {"distribution_radius": "mm", "rod_length": "mm", "base_radius"
 PAPER_FACE_WIDTH_MM = 10.0  # the paper gives no face width; 10 mm is the loaded-drive model's default
 
 DEFAULTS = {
-    "ratio": 6.0,  # Wei 2020 sect. 5: Zk = 12, Zh = 2
+    "ratio": 6.0,  # Wei 2020, sect. 5: i = 6 (Zk = 12, Zh = 2)
     "ring_rotation": "same",
     "rated_torque": 20.0,  # [N·m] the paper's rig load (Wei 2020, sect. 6)
     "max_outer_diameter": 140.0,  # [mm] the paper's drive: 128.5 mm with the default ring wall
@@ -117,6 +117,7 @@ class Requirement:
     path: Path | None = None
 
     def to_dict(self) -> dict:
+        """Plain values, the unit in each key's name ([N·m], [mm], [MPa], [deg], [arcsec], [arcmin])."""
         return {
             "ratio": self.ratio, "tooth_pairs": [list(p) for p in self.tooth_pairs], "ring_rotation": self.ring_rotation,
             "rated_torque_Nm": self.rated_torque, "max_outer_diameter_mm": self.max_outer_diameter,

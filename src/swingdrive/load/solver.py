@@ -59,7 +59,7 @@ from swingdrive.load.spec import (
 )
 
 RAD_PER_ARCMIN = np.pi / 10800.0
-from swingdrive.constants import RAD_PER_ARCSEC  # noqa: E402
+from swingdrive.constants import MODELS, RAD_PER_ARCSEC  # noqa: E402
 
 MAX_ITER = 200  # safeguarded Newton: ~6-10 iterations in practice, bisection fallback bounds the rest
 TOL_REL = 1e-13  # relative torque residual at which a point counts as solved (round-off ~1e-15)
@@ -184,6 +184,20 @@ def contact_compliance(load: LoadSpec, rho):
     Per contact ``c = c_X P^m``: ``linear`` ``c_X = 1/k``, ``m = 1``; ``hertz`` Palmgren's
     ``c_X = 3.84e-5 / b^0.8 (E*_steel/E*_X)^0.9``, ``m = 0.9``. With ``P_H = rho P_K``:
     ``s = c_K + rho c_H = P_K^m (c_K + c_H rho^(1+m))``.
+
+    Parameters
+    ----------
+    load : LoadSpec
+        Contact law, face width ``b`` [mm], materials ([GPa], [-]) or ``contact_stiffness`` ``k`` [N/mm].
+    rho : array_like
+        Force ratio ``P_H / P_K = O2V / O2U`` of each tooth [-].
+
+    Returns
+    -------
+    C : ndarray
+        Compliance of the tooth [mm/N^m] (``linear``: [mm/N]).
+    m : float
+        Force exponent [-]: 1 (``linear``) or 0.9 (``hertz``, Palmgren).
     """
     if load.contact_law == "linear":
         c_k = c_h = 1.0 / load.contact_stiffness
@@ -202,7 +216,7 @@ def tooth_set(design, load: LoadSpec, wg_angle, errors=None, model: str = "exact
     tooth's kinematic TE from ``model`` (``"exact"``, ``"linear"`` or ``"paper"``); where that
     model masks a tooth the gap comes from :func:`linear_gap`.
     """
-    from swingdrive.te.api import MODELS, per_tooth_te
+    from swingdrive.te.per_tooth import per_tooth_te
 
     if model not in MODELS:
         raise ConfigError(f"model={model!r}: choose one of {', '.join(MODELS)}")
@@ -219,7 +233,7 @@ def tooth_set(design, load: LoadSpec, wg_angle, errors=None, model: str = "exact
 def tooth_set_from_te(design, load: LoadSpec, state, per_tooth=None, valid=None, errors=None) -> ToothSet:
     """:class:`ToothSet` from an ideal mesh state of all teeth and per-tooth kinematic TE [rad].
 
-    ``per_tooth`` and ``valid`` as :func:`swingdrive.te.api.per_tooth_te` returns them (``None``:
+    ``per_tooth`` and ``valid`` as :func:`swingdrive.te.per_tooth.per_tooth_te` returns them (``None``:
     the error-free drive); where ``valid`` is False the gap comes from :func:`linear_gap`.
     """
     arm = design.direction * state.OT
@@ -266,7 +280,7 @@ def linearised_loaded_te(design, errors, wg_angle, model: str = "linear", load: 
     -------
     te : ndarray (n_phi,) [rad]; valid : ndarray of bool (some tooth carries)
     """
-    from swingdrive.te.api import per_tooth_te
+    from swingdrive.te.per_tooth import per_tooth_te
 
     load = LoadSpec() if load is None else load
     phi = np.atleast_1d(np.asarray(wg_angle, dtype=float))
@@ -506,10 +520,12 @@ class LoadSolution:
 
     @property
     def dtheta_arcsec(self):
+        """Ring deviation ``dtheta`` [arcsec] (TE sign: negative = ring behind), same shape as ``dtheta``."""
         return self.dtheta / RAD_PER_ARCSEC
 
     @property
     def stiffness_Nm_per_arcmin(self):
+        """Tangent torsional stiffness ``-dT/d(dtheta)`` [N·m/arcmin] (``stiffness`` is in [N·m/rad])."""
         return self.stiffness * RAD_PER_ARCMIN
 
     @property

@@ -19,7 +19,7 @@ normal force ``P`` [N]:
   ``docs/load.md``.
 
 The maximum Hertz pressure and the half-width of the contact band follow Hertz's theory of two
-parallel cylinders (K. L. Johnson, *Contact Mechanics*, 1985, sect. 4.2):
+parallel cylinders (Johnson 1985, sect. 4.2: K. L. Johnson, *Contact Mechanics*):
 ``a = sqrt(4 P R' / (pi b E*))``, ``p0 = 2 P / (pi a b) = sqrt(P E* / (pi b R'))`` with
 ``1/E* = (1 - nu1^2)/E1 + (1 - nu2^2)/E2`` and ``R'`` the relative radius of the roller and the
 profile (:mod:`swingdrive.load.solver`).
@@ -128,6 +128,7 @@ class LoadSpec:
 
     @property
     def poisson(self) -> dict:
+        """Poisson's ratio per part [-] (``roller``, ``wg``, ``ring``)."""
         return dict(self.poisson_ratio)
 
     def e_star(self, part: str) -> float:
@@ -136,6 +137,10 @@ class LoadSpec:
         return reduced_modulus(e["roller"], nu["roller"], e[part], nu[part])
 
     def to_dict(self) -> dict:
+        """The spec as plain values in the ``[load]`` table's units ([N·m], [mm], [N/mm], [GPa], [MPa], [N·m/arcmin]).
+
+        ``youngs_modulus`` and ``poisson_ratio`` are given as ``{part: value}`` dicts.
+        """
         out = asdict(self)
         out["youngs_modulus"] = self.modulus
         out["poisson_ratio"] = self.poisson
