@@ -13,6 +13,7 @@ from swingdrive.exceptions import DataError
 
 
 def cmd_datasheet(args) -> int:
+    """``datasheet``: the datasheet table (predicted, measured, against a spec) as HTML (and PDF), printed or JSON."""
     from swingdrive.cli.common import load_config_warned
     from swingdrive.config import errors_from_table
     from swingdrive.rig.datasheet import (
@@ -87,6 +88,7 @@ def cmd_datasheet(args) -> int:
 
 
 def register(subparsers) -> None:
+    """Add the ``datasheet`` command."""
     p = subparsers.add_parser("datasheet", help="datasheet figures: predicted, measured, against a spec (HTML, PDF)",
                               description="The drive's datasheet figures (MODEL.md sect. 9): ratio, rated torque, torque "
                                           "capacity, transmission accuracy, lost motion, hysteresis loss, rigidity, K1-K3, backlash.")

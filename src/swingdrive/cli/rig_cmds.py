@@ -60,6 +60,7 @@ def _print_analysis(r):
 
 
 def cmd_analyze(args) -> int:
+    """``rig analyze``: measured TE, synchronous average and order spectrum, printed (or JSON), plotted, as CSV."""
     cfg = config_of(args)
     png = plot_path(args.plot)
     csv_path = out_path(args.csv, "--csv") if args.csv else None
@@ -130,6 +131,7 @@ def _add_sim_options(p):
 
 
 def cmd_simulate(args) -> int:
+    """``rig simulate``: write a virtual rig recording of the config's drive and errors (or of given orders)."""
     from swingdrive.config import rig_from_options
     from swingdrive.rig.synth import order_te, simulate, write_recording
 
@@ -165,6 +167,7 @@ def cmd_simulate(args) -> int:
 
 
 def cmd_compare(args) -> int:
+    """``rig compare``: the measured TE against the config's model, phase-aligned, printed (or JSON) and plotted."""
     from swingdrive.rig.compare import compare_with_model
 
     cfg = config_of(args)
@@ -195,6 +198,7 @@ def cmd_compare(args) -> int:
 
 
 def cmd_identify(args) -> int:
+    """``rig identify``: component errors estimated from the measured TE, printed (or JSON) and plotted."""
     from swingdrive.rig.identify import identify_errors
 
     cfg = config_of(args)
@@ -235,6 +239,7 @@ def cmd_identify(args) -> int:
 
 
 def register(subparsers) -> None:
+    """Add ``rig`` and its commands (``analyze``, ``simulate``, ``compare``, ``identify``, the datasheet tests)."""
     p = subparsers.add_parser("rig", help="test-rig recordings: simulate, analyze, compare with the model, identify errors",
                               description="Test-rig recordings of the TE (Wei 2020, sect. 6).")
     sub = p.add_subparsers(dest="rig_command", metavar="RIG_COMMAND")

@@ -40,6 +40,7 @@ def _print_repairs_notes(r, args) -> None:
 
 
 def cmd_hysteresis(args) -> int:
+    """``rig hysteresis``: lost motion [arcmin], hysteresis loss, rigidity [N m/arcmin], K1-K3 of a torque-angle test."""
     from swingdrive.rig.hysteresis import analyze_hysteresis, parse_thresholds
 
     png = plot_path(args.plot)
@@ -72,6 +73,7 @@ def cmd_hysteresis(args) -> int:
 
 
 def cmd_bidirectional(args) -> int:
+    """``rig bidirectional``: transmission accuracy [arcsec], lost motion in motion, repeatability of a TE test."""
     from swingdrive.rig.bidirectional import analyze_bidirectional
 
     png = plot_path(args.plot)
@@ -96,6 +98,7 @@ def cmd_bidirectional(args) -> int:
 
 
 def cmd_simulate_test(args) -> int:
+    """``rig simulate-test``: write a virtual hysteresis or bidirectional test of the loaded-drive model."""
     from swingdrive.cli.common import load_config_warned, out_path
     from swingdrive.config import errors_from_table
     from swingdrive.rig.loops import BidirectionalTest, LoopTest

@@ -154,6 +154,7 @@ class OrderComponent:
     label: str = ""
 
     def to_dict(self) -> dict:
+        """The order (an integer when whole), amplitude [deg] and [arcsec], phase [deg] and label."""
         return {
             "order": int(self.order) if float(self.order).is_integer() else self.order,
             "amplitude_deg": self.amplitude_deg,
@@ -268,6 +269,7 @@ class RigAnalysis:
         return plot_analysis(self, path)
 
     def to_dict(self) -> dict:
+        """The figures, the orders and the data report as JSON values (angles [deg], also [arcsec] where stated)."""
         d = {
             "source": self.source,
             "format": self.format,

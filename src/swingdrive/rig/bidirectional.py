@@ -78,6 +78,7 @@ class BidirectionalResult:
     notes: list = field(default_factory=list)
 
     def to_dict(self) -> dict:
+        """The figures [arcsec], per run, and the data report as JSON values."""
         return {
             "source": self.source,
             "transmission_accuracy_arcsec": self.transmission_accuracy_arcsec,

@@ -63,6 +63,7 @@ class RepairReport:
 
     @property
     def repaired(self) -> bool:
+        """True when anything was repaired: rows dropped, gaps in time, counter overflows."""
         return bool(self.nan_rows or self.duplicate_rows or self.gaps or any(self.overflows.values()))
 
     def lines(self) -> list[str]:
@@ -91,6 +92,7 @@ class RepairReport:
         return out
 
     def to_dict(self) -> dict:
+        """The counts and the repair sentences (:meth:`lines`) as JSON values."""
         return {
             "rows_read": self.rows_read,
             "rows_used": self.rows_used,
@@ -261,6 +263,7 @@ class Recording:
 
     @property
     def total_rows(self):
+        """Rows of the recording when known before reading (Parquet, arrays), else None (CSV)."""
         return self.source.total_rows
 
     # -- reading --

@@ -9,7 +9,7 @@ hysteresis loss, torsional rigidity (or K1–K3), backlash. :func:`datasheet_tab
   deviation ``dtheta(phi, +-T)`` over a ring revolution at the working load ``[load] torque`` (the test
   runs against a load that resists the motion both ways); K1–K3 as the secants of the model's curve
   (mean over the WG positions) over the thresholds' ranges; the hysteresis loss of the frictionless model
-  is its backlash (sect. 9: no hysteresis beyond it);
+  is its backlash (MODEL.md sect. 9: no hysteresis beyond it);
 * **measured**: :func:`swingdrive.rig.hysteresis.analyze_hysteresis` (hysteresis test) and
   :func:`swingdrive.rig.bidirectional.analyze_bidirectional` (TE test; a one-way recording gives the
   transmission accuracy from the synchronous average of ``rig analyze``);
@@ -94,14 +94,17 @@ class DatasheetRow:
 
     @property
     def predicted_pass(self):
+        """The predicted value against the spec: True, False, or None (no value or no spec)."""
         return self._judge(self.predicted)
 
     @property
     def measured_pass(self):
+        """The measured value against the spec: True, False, or None (no value or no spec)."""
         return self._judge(self.measured)
 
     @property
     def spec_text(self) -> str:
+        """The spec as text (``<= x``, ``>= x``, ``= x``, ``lo .. hi``), or ``""`` without one."""
         if self.spec_min is None and self.spec_max is None:
             return ""
         if self.spec_min is not None and self.spec_min == self.spec_max:
@@ -113,6 +116,7 @@ class DatasheetRow:
         return f"{self.spec_min:.6g} .. {self.spec_max:.6g}"
 
     def to_dict(self) -> dict:
+        """The figure, its values in its unit, the spec and the verdicts as JSON values."""
         return {"key": self.key, "label": self.label, "unit": self.unit, "predicted": self.predicted,
                 "measured": self.measured, "spec": self.spec_text or None, "spec_min": self.spec_min,
                 "spec_max": self.spec_max, "predicted_pass": self.predicted_pass, "measured_pass": self.measured_pass,
@@ -131,6 +135,7 @@ class DatasheetTable:
     bidirectional: object = None  # BidirectionalResult or RigAnalysis
 
     def row(self, key: str) -> DatasheetRow:
+        """The row of figure ``key`` (one of :data:`ROW_KEYS`)."""
         return next(r for r in self.rows if r.key == key)
 
     @property
@@ -140,6 +145,7 @@ class DatasheetTable:
         return None if not judged else all(judged)
 
     def to_dict(self) -> dict:
+        """The conditions, the rows and the verdict as JSON values."""
         return {"conditions": self.conditions, "rows": [r.to_dict() for r in self.rows], "passed": self.passed,
                 "notes": list(self.notes)}
 

@@ -114,6 +114,7 @@ class HysteresisResult:
     loop_cycle: np.ndarray = field(default=None, repr=False)
 
     def to_dict(self) -> dict:
+        """The figures [arcmin, N m/arcmin, N m], per cycle and per level, and the data report as JSON values."""
         k = self.k_Nm_per_arcmin
         return {
             "source": self.source,

@@ -79,10 +79,12 @@ class Encoder:
 
     @property
     def is_counts(self) -> bool:
+        """The column holds encoder counts, not degrees."""
         return self.lines is not None
 
     @property
     def counts_per_rev(self) -> float | None:
+        """Counts per revolution [1/rev], ``lines * counts_per_line``; None for a column in degrees."""
         return None if self.lines is None else float(self.lines * self.counts_per_line)
 
 
@@ -158,10 +160,12 @@ class ReadOptions:
 
     @property
     def input_name(self) -> str:
+        """The input angle column: ``input_col``, else ``input_deg`` (or ``input_counts`` for counts)."""
         return self.input_col or ("input_counts" if self.input_encoder.is_counts else "input_deg")
 
     @property
     def output_name(self) -> str:
+        """The output angle column: ``output_col``, else ``output_deg`` (or ``output_counts`` for counts)."""
         return self.output_col or ("output_counts" if self.output_encoder.is_counts else "output_deg")
 
 
