@@ -40,7 +40,7 @@ import numpy as np
 from swingdrive.constants import ARCSEC_PER_DEG  # noqa: E402
 from swingdrive.design import PAPER_DESIGN, Design
 from swingdrive.rig.analysis import RATIO_TOLERANCE
-from swingdrive.rig.io import ReadOptions
+from swingdrive.rig.sources import ReadOptions
 from swingdrive.rig.testio import TestDataError, read_test_recording
 
 REVERSAL_FRACTION = 0.25  # a reversal must be left by a quarter output revolution: jitter is far smaller
@@ -78,6 +78,7 @@ class BidirectionalResult:
     notes: list = field(default_factory=list)
 
     def to_dict(self) -> dict:
+        """The figures [arcsec], per run, and the data report as JSON values."""
         return {
             "source": self.source,
             "transmission_accuracy_arcsec": self.transmission_accuracy_arcsec,
