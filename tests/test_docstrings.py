@@ -24,27 +24,7 @@ from pathlib import Path
 
 SRC = Path(__file__).resolve().parents[1] / "src" / "swingdrive"
 
-# being refactored in parallel (issue 11); the lead empties this list after the merge
-ALLOWLIST = frozenset({
-    "cli/datasheet_cmds.py",
-    "cli/rig_cmds.py",
-    "cli/rigtest_cmds.py",
-    "rig/__init__.py",
-    "rig/analysis.py",
-    "rig/bidirectional.py",
-    "rig/compare.py",
-    "rig/datasheet.py",
-    "rig/hysteresis.py",
-    "rig/identify.py",
-    "rig/io.py",
-    "rig/loops.py",
-    "rig/plot.py",
-    "rig/plot_tests.py",
-    "rig/synth.py",
-    "rig/testio.py",
-    "rig/virtual.py",
-    "rig/virtual_tests.py",
-})
+ALLOWLIST = frozenset()  # every module is checked (the list held the files being refactored in parallel, issue 11)
 
 
 def _modules():

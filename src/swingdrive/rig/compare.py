@@ -54,6 +54,8 @@ class Comparison:
         return plot_comparison(self, path)
 
     def to_dict(self) -> dict:
+        """Plain values: the model, the phase shift [deg], the max and RMS differences [deg] and [arcsec], the
+        correlation [-], both peak-to-peaks [deg] and the paper's 0.02 deg criterion (Wei 2020, sect. 6)."""
         return {
             "model": self.model,
             "combine": self.combine,

@@ -185,6 +185,8 @@ class Identification:
         return plot_identification(self, path)
 
     def to_dict(self) -> dict:
+        """Plain values: each parameter's estimate and standard uncertainty [mm] with its resolution [-], the
+        eccentricities, the ``[errors]`` table, the fit's reduced chi-square and residual RMS [deg]."""
         return {
             "model": self.model,
             "combine": self.combine,

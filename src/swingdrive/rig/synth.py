@@ -83,6 +83,7 @@ class EncoderModel:
 
     @property
     def counts_per_rev(self) -> int:
+        """Counts per revolution of the encoder: lines times counts per line."""
         return int(self.lines * self.counts_per_line)
 
 
@@ -175,6 +176,7 @@ class VirtualRig:
 
     @property
     def rows(self) -> int:
+        """Samples in the recording: duration [s] times sample rate [Hz], rounded down."""
         return int(math.floor(self.duration_s * self.sample_rate_hz))
 
 

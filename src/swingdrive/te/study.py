@@ -79,8 +79,8 @@ class PaperStudy:
 
     def plot(self, path_prefix) -> list:
         """Write Wei 2020, Fig. 6a-g recomputed: one PNG per error type (every model overlaid, TE [deg]
-        against the ring angle [deg]), the overview and the loaded panel, named ``path_prefix`` + ``fig6*.png``
-        / ``loaded_*.png``; returns the files (:func:`swingdrive.plot.te_plots.plot_paper_study`)."""
+        against the ring angle [deg]), the overview and the loaded panel, named after ``path_prefix``
+        and the panel; returns the files (:func:`swingdrive.plot.te_plots.plot_paper_study`)."""
         from swingdrive.plot.te_plots import plot_paper_study
 
         return plot_paper_study(self, path_prefix)
