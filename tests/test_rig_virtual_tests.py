@@ -78,3 +78,20 @@ def test_bidirectional_round_trip_recovers_the_model():
     # the transmission accuracy carries the encoders: within their +-10" and +-2"/6 of the model's
     assert abs(r.transmission_accuracy_arcsec - truth["transmission_accuracy_arcsec"]) < 2 * (10.0 + 2.0 / 6) + 1.0
     assert np.isfinite(r.repeatability_arcsec)
+
+
+def test_datasheet_test_results_draw_themselves():
+    """``.plot()`` of a hysteresis and a bidirectional result draws the result's own numbers."""
+    import matplotlib.pyplot as plt
+
+    rec, _ = simulate_hysteresis_model(CFG.design, CFG.load, None, rated_torque_Nm=T_R, wg_angle_deg=7.0,
+                                       test=LoopTest(peak_torque_Nm=T_R, sample_rate_hz=499.7))
+    r = analyze_hysteresis(recorded(rec), T_R)
+    fig = r.plot()
+    assert len(fig.axes) >= 2 and all(ax.lines or ax.collections for ax in fig.axes[:2])
+    rec, _ = simulate_bidirectional_model(CFG.design, CFG.load, None, test=BidirectionalTest(runs=2))
+    b = analyze_bidirectional(rec, CFG.design)
+    fig = b.plot()
+    ys = [ln.get_ydata() for ln in fig.axes[0].lines]
+    assert any(np.allclose(y, b.forward_arcsec[0]) for y in ys if len(y) == b.forward_arcsec.shape[1])
+    plt.close("all")

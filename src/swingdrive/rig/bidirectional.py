@@ -77,6 +77,13 @@ class BidirectionalResult:
     repairs: list
     notes: list = field(default_factory=list)
 
+    def plot(self, path=None):
+        """TE [arcsec] of the forward and backward runs over one output revolution and their difference;
+        returns the Figure, written to ``path`` if given (:func:`swingdrive.rig.plot_tests.plot_bidirectional`)."""
+        from swingdrive.rig.plot_tests import plot_bidirectional
+
+        return plot_bidirectional(self, path)
+
     def to_dict(self) -> dict:
         """The figures [arcsec], per run, and the data report as JSON values."""
         return {

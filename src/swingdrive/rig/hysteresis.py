@@ -113,6 +113,13 @@ class HysteresisResult:
     loop_angle_arcmin: np.ndarray = field(default=None, repr=False)
     loop_cycle: np.ndarray = field(default=None, repr=False)
 
+    def plot(self, path=None):
+        """The torque [N·m]--angle [arcmin] loop and its zoom at zero torque; returns the Figure, written to
+        ``path`` if given (:func:`swingdrive.rig.plot_tests.plot_hysteresis`)."""
+        from swingdrive.rig.plot_tests import plot_hysteresis
+
+        return plot_hysteresis(self, path)
+
     def to_dict(self) -> dict:
         """The figures [arcmin, N m/arcmin, N m], per cycle and per level, and the data report as JSON values."""
         k = self.k_Nm_per_arcmin
