@@ -123,13 +123,13 @@ def test_undercut_profile_is_not_exported(tmp_path):
     export_profiles(Design(swing_coefficient=0.25), tmp_path / "x.dxf", member="wg")
 
 
-def test_export_errors_name_the_option(tmp_path):
+def test_export_errors_name_the_parameter(tmp_path):
     d = Design()
-    with pytest.raises(ConfigError, match=r"--out='.*': cannot write the file"):
+    with pytest.raises(ConfigError, match=r"path='.*': cannot write the file"):
         export_profiles(d, tmp_path / "missing" / "p.csv")
-    with pytest.raises(ConfigError, match=r"--format='txt': choose one of csv, dxf, svg"):
+    with pytest.raises(ConfigError, match=r"fmt='txt': choose one of csv, dxf, svg"):
         export_profiles(d, tmp_path / "p.txt")
-    with pytest.raises(ConfigError, match=r"--member='rod': choose wg, ring or both"):
+    with pytest.raises(ConfigError, match=r"member='rod': choose wg, ring or both"):
         export_profiles(d, tmp_path / "p.csv", member="rod")
     with pytest.raises(DesignError, match=r"chord_tol=0 mm: must be a positive number"):
         profile_polyline(d, "wg", 0)

@@ -180,7 +180,7 @@ def load_monte_carlo(design, spec, *, samples: int, seed: int = 0, load: LoadSpe
         raise ConfigError(f"model={model!r}: the loaded Monte Carlo takes a first-order gap model, linear or paper")
     require_integer(samples, "samples")
     if spec_lost_motion_arcmin is not None and not (np.isfinite(spec_lost_motion_arcmin) and spec_lost_motion_arcmin > 0):
-        raise ConfigError(f"--spec-lost-motion-arcmin={spec_lost_motion_arcmin!r}: must be a positive number [arcmin]")
+        raise ConfigError(f"spec_lost_motion_arcmin={spec_lost_motion_arcmin!r}: must be a positive number [arcmin]")
     load = LoadSpec() if load is None else load
     ev = LoadedEvaluator(design, spec, load=load, model=model, positions=positions)
     out = {k: np.zeros(samples) for k in ("lm", "bl", "pre", "p2p", "mean")}

@@ -119,6 +119,9 @@ def check_args(args, argv=None) -> list:
 
 
 _LEADING_NAME = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*)(?==|:| )")
+# library parameters whose option is not the parameter's name with dashes (e.g. ``rated_torque_Nm``)
+OPTION_ALIASES = {"rated_torque_Nm": "--rated-torque", "thresholds_Nm": "--thresholds", "out_dir": "--out",
+                  "params": "--param", "fmt": "--format"}
 
 
 def option_names(message: str, argv=None) -> str:
@@ -128,7 +131,7 @@ def option_names(message: str, argv=None) -> str:
     m = _LEADING_NAME.match(message)
     if not m:
         return message
-    option = "--" + m.group(1).replace("_", "-")
+    option = OPTION_ALIASES.get(m.group(1), "--" + m.group(1).replace("_", "-"))
     if any(a == option or a.startswith(option + "=") for a in argv):
         return option + message[m.end(1):]
     return message

@@ -99,7 +99,7 @@ def write_front(result, requirement, out_dir, *, overwrite: bool = False, plot: 
     """
     out_dir = Path(out_dir)
     if out_dir.exists() and not out_dir.is_dir():
-        raise ConfigError(f"--out={str(out_dir)!r}: is a file, expected a folder")
+        raise ConfigError(f"out_dir={str(out_dir)!r}: is a file, expected a folder")
     paths = planned_paths(out_dir, len(result.designs))
     targets = paths["configs"] + [paths["csv"]] + ([paths["plot"]] if plot else [])
     if out_dir.exists():
@@ -108,7 +108,7 @@ def write_front(result, requirement, out_dir, *, overwrite: bool = False, plot: 
         try:
             out_dir.mkdir(parents=True)
         except OSError as exc:
-            raise ConfigError(f"--out={str(out_dir)!r}: cannot create the folder ({exc.strerror or exc})") from None
+            raise ConfigError(f"out_dir={str(out_dir)!r}: cannot create the folder ({exc.strerror or exc})") from None
     for i, (ev, path) in enumerate(zip(result.designs, paths["configs"])):
         path.write_text(design_config_text(ev, requirement, result.objectives, i + 1), encoding="utf-8")
     write_csv(result, paths["csv"], [p.name for p in paths["configs"]])

@@ -106,12 +106,12 @@ def sweep(base_params: dict, params, metrics, requirement, *, progress: bool = F
     from swingdrive.explore.objectives import evaluate
 
     if not 1 <= len(params) <= 2:
-        raise ConfigError(f"--param: give one or two parameters, got {len(params)}")
+        raise ConfigError(f"params: give one or two parameters, got {len(params)}")
     if len(params) == 2 and params[0][0] == params[1][0]:
-        raise ConfigError(f"--param: {params[0][0]!r} given twice")
+        raise ConfigError(f"params: {params[0][0]!r} given twice")
     shape = tuple(len(v) for _, v in params)
     if int(np.prod(shape)) > MAX_POINTS:
-        raise ConfigError(f"--param: {int(np.prod(shape))} grid points, at most {MAX_POINTS}")
+        raise ConfigError(f"params: {int(np.prod(shape))} grid points, at most {MAX_POINTS}")
     out = {m: np.full(shape, np.nan) for m in metrics}
     valid = np.zeros(shape, bool)
     reasons = np.empty(shape, dtype=object)

@@ -38,12 +38,12 @@ def _members(member: str) -> tuple[str, ...]:
         return MEMBERS
     if member in MEMBERS:
         return (member,)
-    raise ConfigError(f"--member={member!r}: choose wg, ring or both")
+    raise ConfigError(f"member={member!r}: choose wg, ring or both")
 
 
 def _cannot_write(path, exc) -> ConfigError:
     reason = getattr(exc, "strerror", None) or str(exc)
-    return ConfigError(f"--out={str(path)!r}: cannot write the file ({reason})")
+    return ConfigError(f"path={str(path)!r}: cannot write the file ({reason})")
 
 
 def write_csv(polylines, path) -> None:
@@ -126,9 +126,9 @@ def export_profiles(design, path, fmt: str | None = None, member: str = "both", 
     if fmt is None:
         fmt = path.suffix.lower().lstrip(".")
     if fmt not in EXPORT_FORMATS:
-        raise ConfigError(f"--format={fmt!r}: choose one of {', '.join(EXPORT_FORMATS)}")
+        raise ConfigError(f"fmt={fmt!r}: choose one of {', '.join(EXPORT_FORMATS)}")
     if path.is_dir():
-        raise ConfigError(f"--out={str(path)!r}: is a directory")
+        raise ConfigError(f"path={str(path)!r}: is a directory")
     polylines = [profile_polyline(design, m, chord_tol) for m in _members(member)]
     WRITERS[fmt](polylines, path)
     return {

@@ -154,11 +154,11 @@ def read_spec(path) -> dict:
     """A spec file (TOML; keys at the top or in a ``[spec]`` table) -> ``{key: (min, max)}``."""
     p = Path(path)
     if not p.is_file():
-        raise ConfigError(f"--spec={str(path)!r}: no such file")
+        raise ConfigError(f"spec={str(path)!r}: no such file")
     try:
         data = tomllib.loads(p.read_text(encoding="utf-8"))
     except (UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
-        raise ConfigError(f"--spec={str(path)!r}: not a readable TOML file ({exc})") from None
+        raise ConfigError(f"spec={str(path)!r}: not a readable TOML file ({exc})") from None
     return parse_spec(data.get("spec", data) if isinstance(data.get("spec"), dict) else data, str(path))
 
 
@@ -327,7 +327,7 @@ def _predicted_rows(rows: dict, design, load, errors, model: str, th, rated_give
     rows["lost_motion_in_motion_arcsec"].predicted = bi["lost_motion_in_motion_arcsec"]
     if th:
         if not (0 < th[0] < th[1] < t_r):
-            raise ConfigError(f"--thresholds={th[0]:g},{th[1]:g}: need 0 < T1 < T2 < rated torque {t_r:.6g} N m")
+            raise ConfigError(f"thresholds_Nm={th[0]:g},{th[1]:g}: need 0 < T1 < T2 < rated torque {t_r:.6g} N m")
         for key, k in zip(("k1_Nm_per_arcmin", "k2_Nm_per_arcmin", "k3_Nm_per_arcmin"),
                           predicted_k(design, load, errors, model, t_r, th)):
             rows[key].predicted = float(k)

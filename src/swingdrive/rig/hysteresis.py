@@ -469,9 +469,9 @@ def _check_rated(rated):
     try:
         v = float(rated)
     except (TypeError, ValueError):
-        raise ConfigError(f"--rated-torque={rated!r}: must be a positive number [N m]") from None
+        raise ConfigError(f"rated_torque_Nm={rated!r}: must be a positive number [N m]") from None
     if not (math.isfinite(v) and v > 0):
-        raise ConfigError(f"--rated-torque={rated!r}: must be a positive number [N m]")
+        raise ConfigError(f"rated_torque_Nm={rated!r}: must be a positive number [N m]")
     return v
 
 
@@ -480,7 +480,7 @@ def _check_thresholds(th, T_R):
         return None
     th = tuple(float(x) for x in th)
     if len(th) != 2 or not all(math.isfinite(x) for x in th) or not (0 < th[0] < th[1] < T_R):
-        raise ConfigError(f"--thresholds={','.join(f'{x:g}' for x in th)}: give T1,T2 [N m] with 0 < T1 < T2 < rated torque {T_R:g}")
+        raise ConfigError(f"thresholds_Nm={','.join(f'{x:g}' for x in th)}: give T1,T2 [N m] with 0 < T1 < T2 < rated torque {T_R:g}")
     return th
 
 
@@ -491,9 +491,9 @@ def parse_thresholds(text: str | None):
     try:
         vals = tuple(float(v) for v in text.split(","))
     except ValueError:
-        raise ConfigError(f"--thresholds={text!r}: give two numbers T1,T2 [N m], e.g. 20,60") from None
+        raise ConfigError(f"thresholds={text!r}: give two numbers T1,T2 [N m], e.g. 20,60") from None
     if len(vals) != 2:
-        raise ConfigError(f"--thresholds={text!r}: give two numbers T1,T2 [N m], e.g. 20,60")
+        raise ConfigError(f"thresholds={text!r}: give two numbers T1,T2 [N m], e.g. 20,60")
     return vals
 
 
