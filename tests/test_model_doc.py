@@ -8,7 +8,9 @@ the comparison is asserted.
 
 from __future__ import annotations
 
+import argparse
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -17,6 +19,8 @@ from swingdrive import Design
 from swingdrive.analysis.tolerance import monte_carlo
 from swingdrive.te import paper_errors, transmission_error
 from swingdrive.te.study import paper_study, verify
+
+ROOT = Path(__file__).resolve().parents[1]
 
 D = Design()
 ARCSEC_PER_RAD = 180.0 / math.pi * 3600.0
@@ -122,3 +126,34 @@ def test_linear_converges_to_exact_with_the_quoted_slopes():
     ver = verify(D)  # `swingdrive verify`: 1e-4 .. 1e-1 mm, 1 deg steps, the elastic loaded drive at 20 N·m
     slopes = np.array(list(ver.slopes.values()))
     assert slopes.min() == quoted(1.93, 2) and slopes.max() == quoted(2.03, 2)  # "1.93-2.03"
+
+
+def test_every_toml_example_of_the_docs_reads_and_the_tolerance_example_is_a_valid_config():
+    """A user copies these blocks: each must be valid TOML, and the [tolerances] example a valid table."""
+    import re
+
+    import tomllib
+
+    from swingdrive.config import loads_config
+
+    for path in sorted((ROOT / "docs").glob("*.md")) + [ROOT / "README.md"]:
+        for k, block in enumerate(re.findall(r"```toml\n(.*?)```", path.read_text(), flags=re.S)):
+            try:
+                tomllib.loads(block)
+            except tomllib.TOMLDecodeError as exc:
+                raise AssertionError(f"{path.name}, TOML block {k}: {exc}") from None
+    text = (ROOT / "docs" / "tolerance.md").read_text()
+    block = next(b for b in re.findall(r"```toml\n(.*?)```", text, flags=re.S) if b.lstrip().startswith("[tolerances]"))
+    loads_config(block).tolerance_spec()  # parses and lays out for the paper's drive
+
+
+def test_the_chunk_rows_help_states_the_reader_default():
+    from swingdrive.cli.main import build_parser
+    from swingdrive.rig.sources import DEFAULT_CHUNK_ROWS
+
+    def sub(parser, name):
+        action = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+        return action.choices[name]
+
+    helps = [a.help for a in sub(sub(build_parser(), "rig"), "analyze")._actions if "--chunk-rows" in a.option_strings]
+    assert helps == [f"rows read per chunk (default {DEFAULT_CHUNK_ROWS})"]

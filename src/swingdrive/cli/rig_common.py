@@ -29,7 +29,7 @@ def add_read_options(p) -> None:
     g.add_argument("--counter-bits", type=int, default=None, help="width of the encoder counters [bit] (default: detect overflows)")
     g.add_argument("--invert-output", action="store_true", help="the output encoder counts the other way round")
     g.add_argument("--sample-rate-hz", type=bounded_number("--sample-rate-hz", unit="Hz", minimum=0, min_inclusive=False), default=None, help="sample rate [Hz] when the file has no time column")
-    g.add_argument("--chunk-rows", type=bounded_number("--chunk-rows", integer=True, minimum=1), default=None, help="rows read per chunk (default 1048576)")
+    g.add_argument("--chunk-rows", type=bounded_number("--chunk-rows", integer=True, minimum=1), default=None, help="rows read per chunk (default 262144)")
     g.add_argument("--gap-factor", type=bounded_number("--gap-factor", minimum=1, min_inclusive=False), default=None, help="a time step above this many sample periods is a gap (default 4)")
     g.add_argument("--max-bad-fraction", type=bounded_number("--max-bad-fraction", minimum=0, maximum=0.999999), default=None, help="largest fraction of dropped rows accepted (default 0.05)")
     g.add_argument("--quiet", "-q", action="store_true", help="no progress bar")
