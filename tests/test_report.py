@@ -315,11 +315,11 @@ def test_rig_section(tmp_path):
 
 
 def test_bad_inputs_are_messages(tmp_path):
-    with pytest.raises(ConfigError, match=r"the folder .* does not exist"):
+    with pytest.raises(ConfigError, match=r"out=.*the folder .* does not exist"):
         build_report(None, tmp_path / "nowhere" / "r.html")
     with pytest.raises(ConfigError, match=r"is a directory"):
         build_report(None, tmp_path)
-    with pytest.raises(ConfigError, match=r"--recording=.*no such file"):
+    with pytest.raises(ConfigError, match=r"recording=.*no such file"):
         build_report(None, tmp_path / "r.html", recording=tmp_path / "missing.csv")
     bad = loads_config("[tolerances]\nrod_length = {tolerance = -1}\n")
     with pytest.raises(ConfigError, match=r"\[tolerances\]\.rod_length"):
