@@ -164,6 +164,18 @@ def test_package_top_exposes_the_entry_points_lazily():
     assert out.stdout.strip() == "[] []"
 
 
+def test_reading_a_config_loads_no_plotting_and_no_file_format_library():
+    # every command reads its config first: the config layer must not pull in Matplotlib or pyarrow
+    # (~40 MiB and a second of start-up; only the rig commands and a [rig] table need them)
+    out = _python(
+        "import sys, swingdrive.config as c\n"
+        "c.validate_config(c.loads_config('[design]\\nring_teeth = 12\\n[errors]\\nrod_length = 0.001\\n'\n"
+        "                  '[tolerances]\\nrod_length = {tolerance = 0.002}\\n[load]\\ntorque = 5.0\\n'))\n"
+        "print([m for m in ('matplotlib', 'pyarrow', 'pandas', 'swingdrive.rig.io') if m in sys.modules])\n")
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.strip() == "[]"
+
+
 def test_result_objects_plot_and_give_plain_values():
     import json
 

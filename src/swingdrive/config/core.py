@@ -145,15 +145,15 @@ def _toml(text: str, where: str) -> dict:
 
 def validate_config(cfg: Config) -> Config:
     """Parse every section of ``cfg`` once, so that any bad key or value raises :class:`ConfigError` now."""
-    from swingdrive.report.meta import report_meta_from_table
-
     if cfg.errors:
         cfg.error_set()
     if cfg.tolerances:
         cfg.tolerance_spec()
     if cfg.rig:
         rig_from_options(cfg.rig)
-    if cfg.report:
+    if cfg.report:  # the report package is imported only for a [report] table (it loads Matplotlib)
+        from swingdrive.report.meta import report_meta_from_table
+
         report_meta_from_table(cfg.report)
     return cfg
 

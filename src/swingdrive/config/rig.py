@@ -7,10 +7,13 @@ lines and counts are integers. What each means is in :mod:`swingdrive.rig.synth`
 from __future__ import annotations
 
 from dataclasses import replace
+from typing import TYPE_CHECKING
 
 from swingdrive.exceptions import ConfigError
-from swingdrive.rig.synth import VirtualRig
 from swingdrive.validation import check_keys, is_integer, require_number
+
+if TYPE_CHECKING:  # the rig package loads pyarrow: imported where it is used
+    from swingdrive.rig.synth import VirtualRig
 
 RIG_KEYS = (
     "speed_rpm", "duration_s", "sample_rate_hz", "ripple_fraction", "ripple_hz",
@@ -30,6 +33,8 @@ def rig_from_options(table: dict | None, options: dict | None = None) -> Virtual
     options : dict
         E.g. ``vars(args)`` of the CLI; only the keys of :data:`RIG_KEYS` are used.
     """
+    from swingdrive.rig.synth import VirtualRig  # here, not at the top: the rig package loads pyarrow (~40 MiB)
+
     table = dict(table or {})
     check_keys(table, RIG_KEYS, "[rig]")
     values = {}
