@@ -174,3 +174,21 @@ def test_serve_binds_loopback_unless_allowed(capsys):
     assert serve_host("0.0.0.0", True) == "0.0.0.0"
     assert main(["serve", "--host", "0.0.0.0"]) == 2
     assert "--allow-remote" in capsys.readouterr().err
+
+
+def test_the_study_report_refuses_a_rig_id_that_is_not_an_uploaded_recording(client):
+    # the study report checks rig_id after finding its study: a list or an object there must be a 422
+    # like on /api/report, not a 500 (it was: a list is not hashable)
+    import time
+
+    r = client.post("/api/study/full", json={"options": {"samples": "64", "seed": "1"}})
+    assert r.status_code == 200, r.text
+    job = r.json()["id"]
+    t0 = time.monotonic()
+    while client.get(f"/api/study/{job}").json()["state"] == "running":
+        assert time.monotonic() - t0 < 60, "study did not finish"
+        time.sleep(0.05)
+    for rig_id in (["x"], {"a": 1}, "no-such-id"):
+        j = error_body(client.post(f"/api/study/{job}/report", json={"rig_id": rig_id}))
+        assert j["field"] == "rig_id" and "no such uploaded recording" in j["message"], j
+    serving(client)

@@ -30,6 +30,14 @@ from swingdrive.web.common import (
 REPORT_NAME = "swingdrive_report.html"
 
 
+def _uploaded(ctx: WebContext, body):
+    """The request's ``rig_id`` if it names a recording uploaded to this app, ``None`` if absent; else a 422."""
+    rig_id = rig_id_of(body)
+    if rig_id is not None and (not isinstance(rig_id, str) or rig_id not in ctx.recordings):
+        raise ConfigError(f"rig_id={shown(rig_id)}: no such uploaded recording (upload it again)")
+    return rig_id
+
+
 def _report_bytes(ctx: WebContext, cfg, rig_id, options) -> bytes:
     """The HTML report of ``cfg`` built in the work folder, read back and removed."""
     from swingdrive.report import build_report
@@ -51,9 +59,7 @@ def make_router(ctx: WebContext) -> APIRouter:
 
         cfg = ctx.config_of(body)
         o = te_options(options_of(body))
-        rig_id = rig_id_of(body)
-        if rig_id is not None and (not isinstance(rig_id, str) or rig_id not in ctx.recordings):
-            raise ConfigError(f"rig_id={shown(rig_id)}: no such uploaded recording (upload it again)")
+        rig_id = _uploaded(ctx, body)
         samples = int_option(options_of(body), "samples", 5000, 1, MAX_STUDY_SAMPLES)
         data = _report_bytes(ctx, cfg, rig_id, ReportOptions(samples=samples, paper_errors_if_empty=False, **o))
         return attachment(data, "text/html", REPORT_NAME)
@@ -68,9 +74,7 @@ def make_router(ctx: WebContext) -> APIRouter:
             raise ConfigError(f"study={job_id!r}: no finished study on the page (run the study first)")
         cfg = config_of(body)
         o = te_options(options_of(body))
-        rig_id = rig_id_of(body)
-        if rig_id is not None and rig_id not in ctx.recordings:
-            raise ConfigError(f"rig_id={rig_id!r}: no such uploaded recording (upload it again)")
+        rig_id = _uploaded(ctx, body)
         ro = ReportOptions(samples=job.raw.samples, seed=job.raw.seed, paper_errors_if_empty=False, study=job.raw, **o)
         return attachment(_report_bytes(ctx, cfg, rig_id, ro), "text/html", REPORT_NAME)
 
