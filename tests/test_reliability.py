@@ -220,6 +220,22 @@ def test_a_truncated_gzip_recording_is_a_data_error(capsys, tmp_path, recording)
     one_line_error(code, err, "rec.csv.gz: cannot be read", "truncated or damaged", exit_code=3)
 
 
+def test_a_truncated_gzip_recording_exits_cleanly_in_a_process_of_its_own(tmp_path):
+    # in-process the error is right; at interpreter exit a CSV read-ahead thread left reading the closed
+    # file aborted the process ("terminate called", exit 134). A race: before the fix it aborted in 3 runs
+    # of 4 on a busy machine and in none of 8 on a quiet one, so this test catches it only sometimes
+    full = tmp_path / "full.csv.gz"
+    assert main(["rig", "simulate", "--out", str(full), "--duration-s", "2"]) == 0
+    gz = tmp_path / "rec.csv.gz"
+    gz.write_bytes(full.read_bytes()[:20_000])  # ~2 % of the file: the reader is mid-stream when it ends
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1] / "src")}
+    for _ in range(4):
+        r = subprocess.run([sys.executable, "-m", "swingdrive.cli.main", "rig", "analyze", str(gz), "-q"],
+                           capture_output=True, text=True, env=env, timeout=120)
+        assert r.returncode == 3, (r.returncode, r.stderr[-500:])
+        assert "terminate called" not in r.stderr and "truncated or damaged" in r.stderr
+
+
 @pytest.mark.parametrize("row", [1, -1])
 def test_a_corrupt_timestamp_is_a_data_error(capsys, tmp_path, recording, row):
     lines = recording.read_text().splitlines()

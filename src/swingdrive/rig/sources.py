@@ -332,6 +332,7 @@ class FileSource:
                 include_columns=self.columns,
                 strings_can_be_null=False,
             )
+            reader = None
             try:
                 reader = pacsv.open_csv(stream, read_options=read, parse_options=parse, convert_options=convert)
                 pending, n_pending = [], 0
@@ -353,6 +354,9 @@ class FileSource:
             except (OSError, EOFError) as exc:  # a truncated gzip stream, a read error half-way
                 raise DataError(f"{self.path}: cannot be read to the end ({_reason(exc)}); a truncated or damaged "
                                 f"file? rows read so far are not used") from None
+            finally:
+                if reader is not None:  # stop its read-ahead thread before the file goes: a thread left
+                    reader.close()  # reading a closed file aborts the interpreter at exit ("terminate called")
         finally:
             fh.close()
         self.bytes_done = self.size_bytes
