@@ -393,3 +393,16 @@ def test_cli_te_table_shows_values_below_the_resolution_as_zero(tmp_path, capsys
     out = capsys.readouterr().out
     assert re.search(r"peak-to-peak\s+0\.000\s", out) and re.search(r"max \|TE\|\s+0\.000\s", out)
     assert "model's resolution" in out
+
+
+def test_a_report_leaves_no_figure_open_and_the_callers_figures_alone(tmp_path):
+    # each figure is rendered to PNG when its block is made and closed then: a report of ~20 figures
+    # never holds them all open (Matplotlib warns above 20), and a notebook's own figure stays open
+    import matplotlib.pyplot as plt
+
+    plt.close("all")
+    mine = plt.figure()
+    result = build_report(None, tmp_path / "r.html", options=NO_PAPER)
+    assert result["figures"] > 0
+    assert plt.get_fignums() == [mine.number]
+    plt.close(mine)

@@ -49,18 +49,29 @@ class Table:
 
 @dataclass
 class Figure:
-    """A matplotlib figure with its caption (always below it, never on it)."""
+    """A matplotlib figure with its caption (always below it, never on it).
+
+    The figure is rendered to PNG (:data:`figures.FIGURE_DPI`) when the block is made and then closed,
+    so a report holds PNG bytes, not a score of open figures (Matplotlib warns above 20 and keeps
+    each one's memory until it is closed). The HTML and the PDF embed the same PNG.
+    """
 
     fig: object
     caption: str
     number: int = 0
     _png: bytes | None = None
 
+    def __post_init__(self):
+        if self._png is None and self.fig is not None:
+            import matplotlib.pyplot as plt
+
+            self._png = F.png_bytes(self.fig, F.FIGURE_DPI)
+            plt.close(self.fig)
+            self.fig = None
+
     @property
     def png(self) -> bytes:
-        """The figure as PNG, rendered once for the HTML and the PDF (:data:`figures.FIGURE_DPI`)."""
-        if self._png is None:
-            self._png = F.png_bytes(self.fig, F.FIGURE_DPI)
+        """The figure as PNG, rendered once for the HTML and the PDF."""
         return self._png
 
     @property

@@ -458,7 +458,6 @@ def build_report(config=None, out="report.html", recording=None, pdf: bool = Fal
     ConfigError
         The output folder does not exist or the file cannot be written.
     """
-    import matplotlib.pyplot as plt
 
     cfg = D.as_config(config)
     out = Path(out)
@@ -488,10 +487,6 @@ def build_report(config=None, out="report.html", recording=None, pdf: bool = Fal
             pages = write_pdf(sections, pdf_path, title, meta)
     except OSError as exc:
         raise ConfigError(f"out={str(out)!r}: cannot write the file ({exc.strerror or exc})") from None
-    finally:
-        for s in sections:
-            for b in s.figures:
-                plt.close(b.fig)
     return {
         "html": str(out),
         "pdf": None if pdf_path is None else str(pdf_path),
