@@ -395,14 +395,26 @@ def test_cli_te_table_shows_values_below_the_resolution_as_zero(tmp_path, capsys
     assert "model's resolution" in out
 
 
-def test_a_report_leaves_no_figure_open_and_the_callers_figures_alone(tmp_path):
-    # each figure is rendered to PNG when its block is made and closed then: a report of ~20 figures
-    # never holds them all open (Matplotlib warns above 20), and a notebook's own figure stays open
+def test_a_report_leaves_no_figure_open_and_the_callers_figures_alone(tmp_path, monkeypatch):
+    # each figure is rendered to PNG when its block is made and closed then: a report never holds its
+    # figures open together (Matplotlib warns above 20, each keeps its memory), and a notebook's own
+    # figure stays open
     import matplotlib.pyplot as plt
 
+    from swingdrive.report import figures as F
+
+    open_at_render = []
+    render = F.png_bytes
+
+    def counting(fig, dpi=F.FIGURE_DPI):
+        open_at_render.append(len(plt.get_fignums()))
+        return render(fig, dpi)
+
+    monkeypatch.setattr(F, "png_bytes", counting)
     plt.close("all")
     mine = plt.figure()
-    result = build_report(None, tmp_path / "r.html", options=NO_PAPER)
-    assert result["figures"] > 0
+    result = build_report(None, tmp_path / "r.html", options=FAST)
+    assert len(open_at_render) == result["figures"] > 10
+    assert max(open_at_render) <= 3  # the caller's, the one being rendered, at most one being drawn
     assert plt.get_fignums() == [mine.number]
     plt.close(mine)
