@@ -59,6 +59,19 @@ def test_a_table_upload_is_used_by_its_id(client):
     assert max(abs(v) for v in by_id["curves"][0]["y"] if v is not None) > 0
 
 
+@pytest.mark.parametrize("path, options", [
+    ("/api/view", {"step_deg": 5}), ("/api/first-order", {"step_deg": 5}), ("/api/load", {"step_deg": 10}),
+    ("/api/report", {"step_deg": 10, "samples": 50}),
+])
+def test_every_endpoint_that_reads_the_form_takes_an_uploaded_table(client, path, options):
+    # an upload id is the one way to give a measured profile (never a server path); every endpoint that
+    # reads the form's [errors] must accept it, as /api/te does (the page's own endpoints refused it)
+    tid = client.post("/api/table", files={"file": ("wg.csv", TABLE.encode())}).json()["id"]
+    r = client.post(path, json={"errors": {"wg_profile": {"table": tid}}, "options": options})
+    assert r.status_code == 200, r.text[:500]
+    serving(client)
+
+
 def test_messages_about_an_uploaded_file_quote_neither_its_content_nor_the_server_path(client):
     secret = "root:x:0:0:root:/root:/bin/bash\ndaemon:x:1:1:daemon:/usr/sbin:/usr/sbin/nologin\n"
     for r in (client.post("/api/table", files={"file": ("passwd", secret.encode())}),

@@ -22,11 +22,11 @@ from __future__ import annotations
 import time
 from typing import Any
 
-from fastapi import APIRouter, Body
+from fastapi import APIRouter, Body, Request
 
 from swingdrive.exceptions import ConfigError, shown
 from swingdrive.validation import is_finite_real
-from swingdrive.web.common import coerce, config_of, ok, user_error
+from swingdrive.web.common import coerce, ok, user_error
 from swingdrive.web.validate import REQUEST_KEYS
 
 router = APIRouter()
@@ -136,13 +136,13 @@ def sweep_cost_s(n_points: int, metrics) -> float:
 
 
 @router.post("/api/explore/sweep")
-def explore_sweep(body: Any = Body(None)):
+def explore_sweep(request: Request, body: Any = Body(None)):
     """A one- or two-parameter sweep of the form's design (``swingdrive sweep``), bounded to a few seconds."""
     from swingdrive.explore.objectives import OBJECTIVES
     from swingdrive.explore.requirement import PAPER_FACE_WIDTH_MM
     from swingdrive.explore.sweep import sweep
 
-    cfg = config_of(body, extra=EXTRA_KEYS)
+    cfg = request.app.state.ctx.config_of(body, extra=EXTRA_KEYS)  # with this app's uploaded tables
     try:
         e = _explore_of(body)
         params, metrics = _parse_sweep(e)
@@ -172,14 +172,14 @@ def explore_sweep(body: Any = Body(None)):
 
 
 @router.post("/api/explore/optimize")
-def explore_optimize(body: Any = Body(None)):
+def explore_optimize(request: Request, body: Any = Body(None)):
     """A small NSGA-II search on the paper's requirement (``swingdrive optimize``), bounded to ~20 s."""
     from swingdrive.explore.objectives import OBJECTIVES, default_objectives, parse_objectives
     from swingdrive.explore.output import design_tables
     from swingdrive.explore.requirement import paper_requirement
     from swingdrive.explore.search import optimize
 
-    config_of(body, extra=EXTRA_KEYS)  # the form must be valid like for any request (its design is not used)
+    request.app.state.ctx.config_of(body, extra=EXTRA_KEYS)  # the form must be valid like for any request (its design is not used)
     try:
         e = _explore_of(body)
         pop = _int(e, "population", 12, 4, MAX_OPT_POPULATION)

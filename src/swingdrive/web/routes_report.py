@@ -20,7 +20,6 @@ from swingdrive.web.common import (
     MAX_STUDY_SAMPLES,
     WebContext,
     attachment,
-    config_of,
     int_option,
     options_of,
     rig_id_of,
@@ -72,7 +71,7 @@ def make_router(ctx: WebContext) -> APIRouter:
         job = ctx.jobs.get(job_id)
         if job is None or getattr(job, "raw", None) is None:
             raise ConfigError(f"study={job_id!r}: no finished study on the page (run the study first)")
-        cfg = config_of(body)
+        cfg = ctx.config_of(body)
         o = te_options(options_of(body))
         rig_id = _uploaded(ctx, body)
         ro = ReportOptions(samples=job.raw.samples, seed=job.raw.seed, paper_errors_if_empty=False, study=job.raw, **o)

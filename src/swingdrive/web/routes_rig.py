@@ -29,7 +29,6 @@ from swingdrive.web.common import (
     MAX_CURVE_POINTS,
     WebContext,
     coerce,
-    config_of,
     errors_of,
     ok,
     ok_json,
@@ -180,7 +179,7 @@ def make_router(ctx: WebContext) -> APIRouter:
             raise ConfigError("config: the form field must be JSON") from None
         if not isinstance(m, dict):
             raise ConfigError("mapping: must be a JSON object")
-        cfg = config_of(body)
+        cfg = ctx.config_of(body)
         o = te_options(options_of(body))
         cpl = _counts_per_line(m)
         try:

@@ -28,7 +28,6 @@ from swingdrive.web.common import (
     WebContext,
     below_resolution,
     choice,
-    config_of,
     float_option,
     group_label,
     int_option,
@@ -48,7 +47,7 @@ def make_router(ctx: WebContext) -> APIRouter:
     @router.post("/api/study/full")
     def study_full(body: Any = Body(None)):
         """Start a study with the page's budget and confidence: progress, then yield and intervals."""
-        cfg = config_of(body)
+        cfg = ctx.config_of(body)
         o = study_options(body)
         from swingdrive.config import tolerances_from_table
 
@@ -60,7 +59,7 @@ def make_router(ctx: WebContext) -> APIRouter:
         """Sobol indices of the peak-to-peak TE over the toleranced groups (the form's tolerances)."""
         from swingdrive.analysis import sensitivity as sens
 
-        cfg = config_of(body)
+        cfg = ctx.config_of(body)
         o = study_options(body)
         model = "linear" if o["model"] == "exact" else o["model"]
         from swingdrive.config import tolerances_from_table
@@ -85,7 +84,7 @@ def make_router(ctx: WebContext) -> APIRouter:
         """Cheapest tolerances meeting the page's budget at the page's yield target."""
         from swingdrive.analysis import allocation as al
 
-        cfg = config_of(body)
+        cfg = ctx.config_of(body)
         o = study_options(body)
         if not o["spec_arcsec"]:
             raise ConfigError("spec: give the peak-to-peak TE budget [arcsec] to allocate tolerances against")

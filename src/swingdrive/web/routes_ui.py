@@ -30,7 +30,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from fastapi import APIRouter, Body
+from fastapi import APIRouter, Body, Request
 from fastapi.responses import FileResponse
 
 from swingdrive.constants import ARCSEC_PER_RAD
@@ -40,7 +40,6 @@ from swingdrive.web.common import (
     RESOLUTION_ARCSEC,
     below_resolution,
     choice,
-    config_of,
     curve,
     errors_of,
     group_label,
@@ -221,9 +220,9 @@ def summary_and_checks(design):
 
 
 @router.post("/api/view")
-def view(body: Any = Body(None)):
+def view(request: Request, body: Any = Body(None)):
     """Summary, checks and TE of the form in one request (the page's update after an edit)."""
-    cfg = config_of(body)
+    cfg = request.app.state.ctx.config_of(body)  # with this app's uploaded tables
     opts = options_of(body)
     o = te_options(opts)
     groups = choice("groups", opts.get("groups", "all"), ("all", "combined"))
@@ -233,9 +232,9 @@ def view(body: Any = Body(None)):
 
 
 @router.post("/api/first-order")
-def first_order(body: Any = Body(None)):
+def first_order(request: Request, body: Any = Body(None)):
     """The range check of the first-order model for the form's errors (null for ``exact`` or no error)."""
-    cfg = config_of(body)
+    cfg = request.app.state.ctx.config_of(body)  # with this app's uploaded tables
     o = te_options(options_of(body))
     return ok({"first_order": first_order_check(cfg.design, errors_of(cfg), o)})
 
@@ -244,11 +243,11 @@ def first_order(body: Any = Body(None)):
 
 
 @router.post("/api/paper")
-def paper(body: Any = Body(None)):
+def paper(request: Request, body: Any = Body(None)):
     """Wei 2020, Fig. 6a-g recomputed on the form's design, in arc-seconds, with the paper's stated values."""
     from swingdrive.te.study import GROUP_LABELS, PAPER_CLAIMS, paper_study
 
-    cfg = config_of(body)
+    cfg = request.app.state.ctx.config_of(body)  # with this app's uploaded tables
     st = paper_study(cfg.design, models=("paper", "linear"), step_deg=1.0)
     figs = []
     for g, label in GROUP_LABELS.items():
@@ -276,12 +275,12 @@ def features():
 
 
 @router.post("/api/load")
-def loaded_drive(body: Any = Body(None)):
+def loaded_drive(request: Request, body: Any = Body(None)):
     """The loaded drive's datasheet (:func:`swingdrive.load.datasheet`): torque-angle curve, load sharing
     (force per tooth over a ring revolution), contact pressure over the cycle against the allowable."""
     from swingdrive import load as mod
 
-    cfg = config_of(body)
+    cfg = request.app.state.ctx.config_of(body)  # with this app's uploaded tables
     o = te_options(options_of(body))
     spec, _ = load_spec_of(body)
     errors = errors_of(cfg)
