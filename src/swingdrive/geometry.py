@@ -286,14 +286,14 @@ def profile_checks(design, samples: int = CYCLE_SAMPLES) -> ProfileChecks:
     return ProfileChecks(ring, wg, design.roller_radius)
 
 
-def _segment_distance(p, a, b):
+def segment_distance(p, a, b):
     """Distance from points ``p`` to segments ``a-b`` (broadcasting over leading axes)."""
     ab = b - a
     t = np.clip(dot(p - a, ab) / dot(ab, ab), 0.0, 1.0)
     return np.linalg.norm(p - (a + t[..., None] * ab), axis=-1)
 
 
-def _segments_intersect(a, b, c, d):
+def segments_intersect(a, b, c, d):
     """Proper intersection of segments a-b and c-d (broadcasting)."""
     d1 = cross(b - a, c - a)
     d2 = cross(b - a, d - a)
@@ -349,14 +349,14 @@ def clearances(design, samples: int = 720) -> Clearances:
     roller_gap, roller_rod, rods_cross = math.inf, math.inf, False
     if zb > 1:
         roller_gap = float(np.linalg.norm(o1[:, 0] - o1[:, 1], axis=-1).min() - 2.0 * r)
-        d01 = _segment_distance(o1[:, 1], o2[None, 0], o1[:, 0])
-        d10 = _segment_distance(o1[:, 0], o2[None, 1], o1[:, 1])
+        d01 = segment_distance(o1[:, 1], o2[None, 0], o1[:, 0])
+        d10 = segment_distance(o1[:, 0], o2[None, 1], o1[:, 1])
         roller_rod = float(min(d01.min(), d10.min()) - r)
-        rods_cross = bool(np.any(_segments_intersect(o2[None, 0], o1[:, 0], o2[None, 1], o1[:, 1])))
-    return Clearances(roller_gap, roller_rod, rods_cross, _rod_wg_clearance(design, phi, o1, o2))
+        rods_cross = bool(np.any(segments_intersect(o2[None, 0], o1[:, 0], o2[None, 1], o1[:, 1])))
+    return Clearances(roller_gap, roller_rod, rods_cross, rod_wg_clearance(design, phi, o1, o2))
 
 
-def _rod_wg_clearance(design, phi, o1, o2) -> float:
+def rod_wg_clearance(design, phi, o1, o2) -> float:
     """Smallest radial clearance [mm] between rod 0 (outside its roller) and the WG actual profile.
 
     Compared in the WG body frame, in polar form, the profile sampled at :data:`CYCLE_SAMPLES` per lobe.
@@ -499,7 +499,7 @@ def _chord_deviation(design, u_a, u_b, member, curve):
     pts = _curve_points(design, uu, member, curve)
     a = _curve_points(design, u_a, member, curve)[:, None, :]
     b = _curve_points(design, u_b, member, curve)[:, None, :]
-    return _segment_distance(pts, a, b).max(axis=1)
+    return segment_distance(pts, a, b).max(axis=1)
 
 
 def profile_polyline(design, member: str, chord_tol: float = DEFAULT_CHORD_TOL, curve: str = "actual") -> ProfilePolyline:

@@ -60,7 +60,7 @@ def check_scheduler(scheduler):
     return text
 
 
-def _client_for(scheduler):
+def client_for(scheduler):
     """A ``distributed.Client`` for ``scheduler`` and whether we own it (and must close it)."""
     from distributed import Client
 
@@ -203,7 +203,7 @@ def map_chunks(evaluator, spec, seed: int, bounds, *, scheduler=None, progress: 
             for k, (a, b) in enumerate(bounds):
                 take(k, chunk(evaluator, spec, seed, a, b))
             return out
-        client, owned = _client_for(scheduler)
+        client, owned = client_for(scheduler)
         try:
             with client.as_current():
                 _dask(client, chunk, evaluator, spec, seed, bounds, take)

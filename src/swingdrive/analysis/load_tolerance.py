@@ -34,7 +34,7 @@ from swingdrive.load.solver import (
     RAD_PER_ARCMIN,
     RAD_PER_ARCSEC,
     ToothSet,
-    _forces,
+    contact_forces,
     solve_tooth_set,
     tangent_weights,
     tooth_set_from_te,
@@ -228,7 +228,7 @@ class LoadedEvaluator:
         # the load torque), moved by the linearised TE of the assembly's gaps
         warm_t = np.array([self.torques[0], self.torques[1], self.t_load])
         sol0 = solve_tooth_set(base, load, warm_t, pressures=False)
-        _, dp0 = _forces(base, sol0.mesh_dtheta)
+        _, dp0 = contact_forces(base, sol0.mesh_dtheta)
         k0 = base.arm[:, None, :] ** 2 * dp0  # (n_pos, 3, n_t) tangent tooth stiffnesses
         tot = k0.sum(-1, keepdims=True)
         with np.errstate(invalid="ignore", divide="ignore"):

@@ -37,11 +37,11 @@ import numpy as np
 
 from swingdrive.design import Design
 from swingdrive.geometry import (
-    _rod_wg_clearance,
-    _segment_distance,
-    _segments_intersect,
     pin_tooth0,
+    rod_wg_clearance,
     rotate,
+    segment_distance,
+    segments_intersect,
 )
 from swingdrive.kinematics import is_lift, mesh_state
 
@@ -122,20 +122,20 @@ def clearance_margins(design, samples: int = CLEARANCE_SAMPLES) -> dict:
     if zb > 1:
         gap = np.linalg.norm(o1[:, 0] - o1[:, 1], axis=-1)
         out["roller_gap"] = float(gap.min() - 2.0 * r)
-        d01 = _segment_distance(o1[:, 1], o2[None, 0], o1[:, 0])
-        d10 = _segment_distance(o1[:, 0], o2[None, 1], o1[:, 1])
+        d01 = segment_distance(o1[:, 1], o2[None, 0], o1[:, 0])
+        d10 = segment_distance(o1[:, 0], o2[None, 1], o1[:, 1])
         out["rod_roller"] = float(min(d01.min(), d10.min()) - r)
-        if np.any(_segments_intersect(o2[None, 0], o1[:, 0], o2[None, 1], o1[:, 1])):
+        if np.any(segments_intersect(o2[None, 0], o1[:, 0], o2[None, 1], o1[:, 1])):
             out["rods_cross"] = CROSSED_RODS_MM
         else:  # least distance between the two rod segments: an end point to the other segment
             dd = np.concatenate([
-                _segment_distance(o1[:, 0], o2[None, 1], o1[:, 1]), _segment_distance(o1[:, 1], o2[None, 0], o1[:, 0]),
-                _segment_distance(o2[None, 0], o2[None, 1], o1[:, 1]), _segment_distance(o2[None, 1], o2[None, 0], o1[:, 0]),
+                segment_distance(o1[:, 0], o2[None, 1], o1[:, 1]), segment_distance(o1[:, 1], o2[None, 0], o1[:, 0]),
+                segment_distance(o2[None, 0], o2[None, 1], o1[:, 1]), segment_distance(o2[None, 1], o2[None, 0], o1[:, 0]),
             ])
             out["rods_cross"] = float(dd.min())
     else:
         out.update(roller_gap=math.inf, rod_roller=math.inf, rods_cross=math.inf)
-    out["rod_wg"] = _rod_wg_clearance(design, phi, o1, o2)
+    out["rod_wg"] = rod_wg_clearance(design, phi, o1, o2)
     return out
 
 

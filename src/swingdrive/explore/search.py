@@ -500,9 +500,9 @@ def optimize(requirement: Requirement, objectives=None, *, generations: int = DE
 
     client, own = (None, False)
     if scheduler is not None:
-        from swingdrive.analysis.distributed import _client_for
+        from swingdrive.analysis.distributed import client_for
 
-        client, own = _client_for(scheduler)
+        client, own = client_for(scheduler)
     archive = _Archive(requirement, objectives, client)
     try:
         history = _run_nsga2(space, archive, cnames, signs, scales, generations=generations, population=population,

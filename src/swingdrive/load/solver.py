@@ -54,8 +54,8 @@ from swingdrive.kinematics import mesh_state
 from swingdrive.load.spec import (
     PALMGREN_FORCE_EXP,
     LoadSpec,
-    _palmgren_factor,
     hertz_line_contact,
+    palmgren_factor,
 )
 
 RAD_PER_ARCMIN = np.pi / 10800.0
@@ -203,8 +203,8 @@ def contact_compliance(load: LoadSpec, rho):
         c_k = c_h = 1.0 / load.contact_stiffness
         m = 1.0
     else:
-        c_k = _palmgren_factor(load.face_width, load.e_star("ring"))
-        c_h = _palmgren_factor(load.face_width, load.e_star("wg"))
+        c_k = palmgren_factor(load.face_width, load.e_star("ring"))
+        c_h = palmgren_factor(load.face_width, load.e_star("wg"))
         m = PALMGREN_FORCE_EXP
     return c_k + c_h * np.abs(rho) ** (1.0 + m), m
 
@@ -260,7 +260,7 @@ def tangent_weights(ts: ToothSet, load: LoadSpec, torque: float):
     loaded teeth. Returns ``w`` and the equilibrium ``dtheta`` [rad] (n_phi,).
     """
     sol = solve_tooth_set(ts, load, [torque])
-    _, dp = _forces(ts, sol.mesh_dtheta)
+    _, dp = contact_forces(ts, sol.mesh_dtheta)
     k = ts.arm**2 * dp[:, 0, :]
     total = k.sum(-1, keepdims=True)
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -294,7 +294,7 @@ def linearised_loaded_te(design, errors, wg_angle, model: str = "linear", load: 
 # --- equilibrium --------------------------------------------------------------------------------
 
 
-def _forces(ts: ToothSet, dtheta):
+def contact_forces(ts: ToothSet, dtheta):
     """Ring contact force [N] and its derivative in the approach [N/mm] for ``dtheta[..., None]``."""
     s = ts.gap[:, None, :] - ts.arm[:, None, :] * dtheta[..., None]
     sp = np.maximum(s, 0.0)
@@ -307,7 +307,7 @@ def _forces(ts: ToothSet, dtheta):
 
 def _torque(ts: ToothSet, dtheta):
     """Ring torque [N·mm] the teeth exert at ring deviation ``dtheta`` (n_phi, n_T), and ``-d/d dtheta``."""
-    p, dp = _forces(ts, dtheta)
+    p, dp = contact_forces(ts, dtheta)
     arm = ts.arm[:, None, :]
     return (arm * p).sum(-1), (arm**2 * dp).sum(-1)
 
@@ -552,7 +552,7 @@ def solve_tooth_set(ts: ToothSet, load: LoadSpec, torque, pressures: bool = True
     t = _check_torque(torque)
     target = np.broadcast_to(1000.0 * t[None, :], (len(ts.wg_angle), len(t))).copy()
     x, conv = _solve(ts, target, x0, width0)
-    p, dp = _forces(ts, x)
+    p, dp = contact_forces(ts, x)
     arm = ts.arm[:, None, :]
     k_mesh = (arm**2 * dp).sum(-1) / 1000.0  # [N·m/rad]
     pw = ts.rho[:, None, :] * p

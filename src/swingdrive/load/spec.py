@@ -157,10 +157,12 @@ def palmgren_approach(force, face_width, e_star=STEEL_E_STAR_MPA):
     the contact modulus [MPa]; ``P <= 0`` gives 0.
     """
     p = np.maximum(np.asarray(force, dtype=float), 0.0)
-    return _palmgren_factor(face_width, e_star) * p**PALMGREN_FORCE_EXP
+    return palmgren_factor(face_width, e_star) * p**PALMGREN_FORCE_EXP
 
 
-def _palmgren_factor(face_width, e_star):
+def palmgren_factor(face_width, e_star):
+    """The factor ``C`` of Palmgren's law ``c = C P^0.9`` [mm N^-0.9] for face width ``b`` [mm] and contact
+    modulus ``E*`` [MPa]: ``3.84e-5 / b^0.8 (E*_steel / E*)^0.9``."""
     return PALMGREN_COEFF / face_width**PALMGREN_LENGTH_EXP * (STEEL_E_STAR_MPA / e_star) ** PALMGREN_FORCE_EXP
 
 

@@ -392,9 +392,9 @@ HEADERS = ["figure", "unit", "predicted", "measured", "spec", "predicted vs spec
 def datasheet_figures(t: DatasheetTable) -> list:
     """(caption, matplotlib Figure) of the datasheet: the torque–angle curve (predicted, and the measured
     loop), the hysteresis loop with its figures, the bidirectional TE test."""
-    from swingdrive.rig.plot import _plt
+    from swingdrive.rig.plot import pyplot
 
-    plt = _plt()
+    plt = pyplot()
     figs = []
     if t.predicted is not None or t.hysteresis is not None:
         fig, ax = plt.subplots(figsize=(8, 5), constrained_layout=True)

@@ -17,7 +17,8 @@ import numpy as np
 from swingdrive.constants import ARCSEC_PER_DEG
 
 
-def _plt():
+def pyplot():
+    """``matplotlib.pyplot``, imported on first drawing (the rig package itself does not need Matplotlib)."""
     import matplotlib.pyplot as plt  # imported when drawing: the rig package itself does not need matplotlib
 
     return plt
@@ -95,7 +96,7 @@ def plot_analysis(result, path=None):
     -------
     matplotlib.figure.Figure
     """
-    plt = _plt()
+    plt = pyplot()
     fig, axes = plt.subplots(3, 1, figsize=(9, 10.5), constrained_layout=True)
     plot_te_trace(result, axes[0])
     plot_sync_average(result, axes[1])
@@ -117,7 +118,7 @@ def plot_comparison(comparison, path=None, output_accuracy_arcsec=10.0):
     -------
     matplotlib.figure.Figure
     """
-    plt = _plt()
+    plt = pyplot()
     c = comparison
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(9, 7), sharex=True, constrained_layout=True,
                                  gridspec_kw={"height_ratios": [2, 1]})
@@ -152,7 +153,7 @@ def plot_identification(ident, path=None):
     -------
     matplotlib.figure.Figure
     """
-    plt = _plt()
+    plt = pyplot()
     rows = [k for k, n in enumerate(ident.names) if n != "te_offset"]  # the offset is not a component error
     names = [ident.names[k] for k in rows]
     est = np.asarray(ident.estimate)[rows] * 1e3

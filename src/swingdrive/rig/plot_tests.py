@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from swingdrive.rig.plot import _plt
+from swingdrive.rig.plot import pyplot
 
 
 def _mid(r, tau):
@@ -40,7 +40,7 @@ def plot_hysteresis(r, path=None):
     -------
     matplotlib.figure.Figure
     """
-    plt = _plt()
+    plt = pyplot()
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(13, 5.8), constrained_layout=True)
     T_R = r.rated_torque_Nm
     for ax in (a1, a2):
@@ -102,7 +102,7 @@ def plot_bidirectional(r, path=None):
     -------
     matplotlib.figure.Figure
     """
-    plt = _plt()
+    plt = pyplot()
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(10, 7.5), sharex=True, constrained_layout=True,
                                  gridspec_kw={"height_ratios": [2, 1]})
     x = r.angle_deg

@@ -195,13 +195,13 @@ class Verification:
         }
 
 
-def _largest_parameter(err: ErrorSet) -> float:
+def largest_parameter(err: ErrorSet) -> float:
     """Largest |parameter| [mm] of an error set; a measured WG table (no finite parameter set) counts as 1."""
     return float(np.abs(err.to_vector(err.wg_orders())).max()) if err.wg_profile.table_angle is None else 1.0
 
 
 def _normalised(err: ErrorSet, size: float) -> ErrorSet:
-    scale = _largest_parameter(err)
+    scale = largest_parameter(err)
     return err.scaled(size / scale) if scale > 0 else err
 
 
@@ -218,7 +218,7 @@ def verify(design, errors: ErrorSet | None = None, *, sizes_mm=None, step_deg: f
     lin_exact, slopes, paper_exact = {}, {}, {}
     for g in ERROR_GROUPS:
         base = errors.only(g)
-        if _largest_parameter(base) == 0.0:  # this group is absent from the error set
+        if largest_parameter(base) == 0.0:  # this group is absent from the error set
             continue
         diffs = []
         for size in sizes:

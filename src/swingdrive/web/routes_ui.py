@@ -154,9 +154,9 @@ def largest_error_mm(errors) -> float:
         eccentricity and WG-harmonic components x/y, profile constant, rod lengths, ring form, radial and
         pitch errors); 1.0 for a measured WG profile table, which has no finite parameter set.
     """
-    from swingdrive.te.study import _largest_parameter
+    from swingdrive.te.study import largest_parameter
 
-    return _largest_parameter(errors)
+    return largest_parameter(errors)
 
 
 def first_order_check(design, errors, o: dict) -> dict | None:
