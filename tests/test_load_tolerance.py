@@ -104,3 +104,24 @@ def test_warm_started_figures_reproduce_the_cold_started_solves(law):
     # round-off of the figures (1e-9 relative leaves room for the division by a tangent stiffness)
     for k, unit_abs in (("lm", 1e-10), ("bl", 0.0), ("pre", 1e-6), ("p2p", 1e-9), ("mean", 1e-9)):
         np.testing.assert_allclose(warm[k], cold[k], rtol=1e-9, atol=unit_abs, err_msg=k)
+
+
+def test_a_structure_in_series_leaves_the_error_part_of_the_loaded_te_unchanged():
+    """The housing and shafts (``structure_stiffness``) are in series with the teeth and carry the output
+    torque whatever the errors: they add the same wind-up ``T / K_s`` to every assembly, which the error-free
+    reference removes. The error part of the loaded TE (mean and ripple per assembly) is therefore exactly
+    that of the rigid structure, while the lost motion and rigidity see the softer drive."""
+    spec = tolerances_from_table({"rod_length": {"tolerance": 0.002}, "ring_eccentricity": {"tolerance": 0.002}}, D)
+    stiff = load_monte_carlo(D, spec, samples=24, seed=2, load=LoadSpec(torque=20.0), positions=12)
+    soft = load_monte_carlo(D, spec, samples=24, seed=2, load=LoadSpec(torque=20.0, structure_stiffness=50.0), positions=12)
+    # same assemblies, same tooth solution: equal up to round-off of the subtraction (~1e-12 arcsec)
+    np.testing.assert_allclose(soft.loaded_te_mean_arcsec, stiff.loaded_te_mean_arcsec, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(soft.loaded_te_p2p_arcsec, stiff.loaded_te_p2p_arcsec, rtol=0, atol=1e-9)
+    # the lost motion sees the structure: its wind-up over -3 % .. +3 % T_R, 0.06 T_R / K_s, on every assembly,
+    # as the datasheet of the error-free drive has it
+    extra = 0.06 * stiff.rated_torque_Nm / 50.0
+    np.testing.assert_allclose(soft.lost_motion_arcmin - stiff.lost_motion_arcmin, extra, rtol=1e-9)
+    ds = datasheet(D, LoadSpec(torque=20.0, structure_stiffness=50.0), wg_angle=datasheet_positions(D, 12), n_torque=5)
+    ds0 = datasheet(D, LoadSpec(torque=20.0), wg_angle=datasheet_positions(D, 12), n_torque=5)
+    assert ds.lost_motion_arcmin - ds0.lost_motion_arcmin == pytest.approx(extra, rel=1e-6)
+    assert soft.info["error_free_lost_motion_arcmin"] == pytest.approx(ds.lost_motion_arcmin, rel=1e-6)

@@ -216,14 +216,22 @@ class LoadedEvaluator:
         self.load = load
         self.t_r = float(load.rated_torque) if load.rated_torque is not None else torque_capacity(design, load, wg_angle=phi)
         self.t_load = float(load.torque)
-        w, self.te0 = tangent_weights(base, load, self.t_load)
+        w, _ = tangent_weights(base, load, self.t_load)
+        # the error-free mesh deviation at the load torque [rad]: the teeth's approach follows it, and the
+        # exact solves give it; a structure in series (structure_stiffness) adds T / K_s to the ring's
+        # deviation of every assembly alike, so it is in neither the reference nor the error part
+        self.te0 = solve_tooth_set(base, load, [self.t_load], pressures=False).mesh_dtheta[:, 0]
         with np.errstate(invalid="ignore", divide="ignore"):
             per_arm = np.where(base.arm != 0, w / np.where(base.arm != 0, base.arm, 1.0), 0.0)
         self.te_coeffs = np.einsum("pt,ptk->pk", per_arm, self.gaps)  # (n_pos, K) [rad/mm]
         self.loaded0 = solve_tooth_set(base, load, [self.t_load]).loaded[:, 0, :]
         self.torques = np.array([-0.03 * self.t_r, 0.03 * self.t_r, 0.0])
         d0 = solve_tooth_set(base, load, self.torques[:2]).mesh_dtheta
-        self.error_free_lost_motion_arcmin = float((d0[:, 0] - d0[:, 1]).max() / RAD_PER_ARCMIN)
+        # a structure in series winds up by T / K_s whatever the errors: over the lost-motion band
+        # (-3 % to +3 % T_R) that is 0.06 T_R / K_s [arcmin] added to every assembly (as the datasheet has it)
+        ks = load.structure_stiffness
+        self.structure_lm_arcmin = 0.0 if ks is None else float(self.torques[1] - self.torques[0]) / ks
+        self.error_free_lost_motion_arcmin = float((d0[:, 0] - d0[:, 1]).max() / RAD_PER_ARCMIN) + self.structure_lm_arcmin
         # the warm start of every exact solve: the error-free tangent state at each torque (+-3 % T_R and
         # the load torque), moved by the linearised TE of the assembly's gaps
         warm_t = np.array([self.torques[0], self.torques[1], self.t_load])
@@ -255,7 +263,7 @@ class LoadedEvaluator:
         torques = self.torques[:2] if lost_motion_only else self.torques
         sol = solve_tooth_set(ts, load, torques, pressures=False)
         dt = sol.mesh_dtheta.reshape(n, n_pos, len(torques))
-        out = {"lm": ((dt[..., 0] - dt[..., 1]) / RAD_PER_ARCMIN).max(1)}
+        out = {"lm": ((dt[..., 0] - dt[..., 1]) / RAD_PER_ARCMIN).max(1) + self.structure_lm_arcmin}
         if lost_motion_only:
             return out
         lo, hi = zero_torque_interval(ts)
@@ -312,7 +320,7 @@ class LoadedEvaluator:
         every = np.arange(n * n_pos)
         lo_t, ts_all = self._warm_solve(g, every, 0, self.torques[0])
         hi_t, _ = self._warm_solve(g, every, 1, self.torques[1])
-        out = {"lm": ((lo_t - hi_t).reshape(n, n_pos) / RAD_PER_ARCMIN).max(1)}
+        out = {"lm": ((lo_t - hi_t).reshape(n, n_pos) / RAD_PER_ARCMIN).max(1) + self.structure_lm_arcmin}
         if lost_motion_only:
             return out
         lo, hi = zero_torque_interval(ts_all)
