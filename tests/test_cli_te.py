@@ -90,3 +90,15 @@ def test_undercut_design_warns_on_stderr_and_keeps_json_clean(capsys, tmp_path):
     assert code == 0
     json.loads(out)  # stdout holds the JSON document only
     assert err.startswith("swingdrive: warning: ring profile undercut")
+
+
+def test_a_drive_that_fails_a_design_rule_is_warned_about(capsys, tmp_path):
+    # A = 0.001 rad: the ring profile is nearly a circle and the ring stage works at ~89.9 deg of pressure
+    # angle, a mechanism that self-locks; its TE figures (millions of arcsec) must not come without a word
+    cfg = tmp_path / "flat.toml"
+    cfg.write_text("[design]\nswing_coefficient = 0.001\n")
+    code, out, err = run(capsys, "te", str(cfg), "--step-deg", "10")
+    assert code == 0
+    assert "design rule failed, ring-stage pressure angle (forward)" in err and "self-locks" in err
+    code, out, err = run(capsys, "te", "--step-deg", "10")  # the paper's drive passes every rule: no warning
+    assert code == 0 and "design rule failed" not in err

@@ -163,13 +163,19 @@ def warn(message: str) -> None:
 
 
 def load_config_warned(path):
-    """:func:`swingdrive.config.load_config`, then a warning on stderr for each undercut profile: the
-    models assume one contact per roller, which an undercut (looping) profile does not give."""
+    """:func:`swingdrive.config.load_config`, then a warning on stderr for each undercut profile (the
+    models assume one contact per roller, which an undercut, looping, profile does not give) and for each
+    design rule the drive fails (:func:`swingdrive.checks.design_checks`: e.g. a self-locking stage, whose
+    TE figures describe a mechanism that does not turn)."""
+    from swingdrive.checks import design_checks
     from swingdrive.config import load_config
     from swingdrive.geometry import profile_checks
 
     cfg = load_config(path)
     for message in profile_checks(cfg.design).messages():
         warn(message)
+    for check in design_checks(cfg.design):
+        if check.status == "fail" and not check.name.startswith("undercut"):  # undercuts: warned just above
+            warn(f"design rule failed, {check.name}: {check.message}")
     return cfg
 
