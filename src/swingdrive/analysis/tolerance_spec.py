@@ -43,7 +43,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from swingdrive.exceptions import ConfigError
-from swingdrive.te.errors import ERROR_KEYS, PAPER_ERROR_MM, parameter_names
+from swingdrive.te.errors import ERROR_KEYS, PAPER_ERROR_MM
 from swingdrive.te.layout import ERROR_TYPES, layout_of
 from swingdrive.validation import require_number
 
@@ -252,9 +252,10 @@ def tolerance_spec_of(tolerances, design) -> ToleranceSpec:
     if not isinstance(tolerances, ToleranceSpec):
         raise ConfigError(f"tolerances={type(tolerances).__name__}: give a ToleranceSpec (parse a [tolerances] "
                           "table with swingdrive.config.tolerances_from_table) or None for the paper's tolerances")
-    if tolerances.n_params != len(parameter_names(design, tolerances.wg_orders)):
+    count = layout_of(design, tolerances.wg_orders).count
+    if tolerances.n_params != count:
         raise ConfigError(f"tolerances: made for a parameter vector of {tolerances.n_params}, this design has "
-                          f"{len(parameter_names(design, tolerances.wg_orders))}: parse them for this design")
+                          f"{count}: parse them for this design")
     return tolerances
 
 
