@@ -12,7 +12,6 @@ written, so a refused run leaves the folder as it was.
 
 from __future__ import annotations
 
-import csv
 import math
 from pathlib import Path
 
@@ -130,12 +129,11 @@ def write_csv(result, path, names) -> None:
     var = ["ring_teeth", "waves", "motion_law"] + list(REAL_VARIABLES)
     header = (["config"] + [f"{v} [{VARIABLE_UNITS.get(v, '-')}]" if v != "motion_law" else v for v in var]
               + [f"{n} [{OBJECTIVES[n].unit}]" for n in result.objectives] + [f"margin_{m}" for m in margin_names])
-    with open(path, "w", newline="", encoding="utf-8") as fh:
-        w = csv.writer(fh)
-        w.writerow(header)
-        for name, ev in zip(names, result.designs):
-            w.writerow([name] + [ev.params[v] for v in var] + [repr(ev.objectives[n]) for n in result.objectives]
-                       + [repr(ev.margins.get(m, math.nan)) for m in margin_names])
+    from swingdrive.io.tables import write_csv as write_rows
+
+    write_rows(path, header, ([name] + [ev.params[v] for v in var] + [repr(ev.objectives[n]) for n in result.objectives]
+                              + [repr(ev.margins.get(m, math.nan)) for m in margin_names]
+                              for name, ev in zip(names, result.designs)))
 
 
 def result_json(result, paths: dict | None = None) -> dict:

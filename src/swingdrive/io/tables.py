@@ -16,7 +16,7 @@ import numpy as np
 def write_csv(path, header, rows) -> Path:
     """Write ``header`` and ``rows`` (lists of cells) to ``path`` as CSV; returns the path."""
     path = Path(path)
-    with path.open("w", newline="") as fh:
+    with path.open("w", newline="", encoding="utf-8") as fh:  # headers carry units such as N·m
         w = csv.writer(fh)
         w.writerow(header)
         w.writerows(rows)
