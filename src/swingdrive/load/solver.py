@@ -398,13 +398,7 @@ def _bracketed_newton(ts: ToothSet, target, centre, width):
         f, k = _torque_rows(ts, rows[act], xa)
         res = f - tgt[act]
         conv = np.abs(res) <= TOL_REL * scale[act] + 1e-14
-        # bracket update: F decreasing, so res > 0 means the root lies above x
-        la = np.where(res > 0, xa, lo[act])
-        ha = np.where(res < 0, xa, hi[act])
-        lo[act], hi[act] = la, ha
-        with np.errstate(divide="ignore", invalid="ignore"):
-            newton = xa + res / k
-        ok = (k > 0) & (newton > la) & (newton < ha)
+        la, ha, newton, ok = _bracket_and_newton(xa, res, k, lo, hi, act)
         xn = np.where(conv, xa, np.where(ok, newton, 0.5 * (la + ha)))
         # an exhausted bracket (zero-torque interval, round-off) is solved
         conv = conv | (ha - la <= 4e-16 * np.maximum(np.abs(xn), 1e-6))
@@ -415,6 +409,19 @@ def _bracketed_newton(ts: ToothSet, target, centre, width):
             break
     x, done = x.reshape(n_phi, n_t), done.reshape(n_phi, n_t)
     return np.where(feasible, x, np.nan), done & feasible
+
+
+def _bracket_and_newton(xa, res, k, lo, hi, act):
+    """One step of both solvers at the active pairs ``act``: the bracket ``[lo, hi]`` tightened in place
+    by the residual's sign (``F`` decreasing: ``res > 0`` puts the root above ``xa``) and the Newton
+    step [rad]. Returns the new bracket ends, the Newton iterate and whether it lies inside."""
+    la = np.where(res > 0, xa, lo[act])
+    ha = np.where(res < 0, xa, hi[act])
+    lo[act], hi[act] = la, ha
+    with np.errstate(divide="ignore", invalid="ignore"):
+        newton = xa + res / k
+    ok = (k > 0) & (newton > la) & (newton < ha)
+    return la, ha, newton, ok
 
 
 def _feasible_targets(ts: ToothSet, target):
@@ -451,12 +458,7 @@ def _warm_newton(ts: ToothSet, target, x0, step0):
         f, k, f_abs = _torque_rows(ts, r_act, xa, internal=True)
         res = f - tgt[act]
         conv = np.abs(res) <= TOL_REL * np.maximum(np.abs(tgt[act]), f_abs) + 1e-14
-        la = np.where(res > 0, xa, lo[act])
-        ha = np.where(res < 0, xa, hi[act])
-        lo[act], hi[act] = la, ha
-        with np.errstate(divide="ignore", invalid="ignore"):
-            newton = xa + res / k
-        ok = (k > 0) & (newton > la) & (newton < ha)
+        la, ha, newton, ok = _bracket_and_newton(xa, res, k, lo, hi, act)
         both = np.isfinite(la) & np.isfinite(ha)
         st = step[act]
         walk = np.where(res > 0, xa + st, xa - st)
