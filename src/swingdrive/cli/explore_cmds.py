@@ -90,28 +90,16 @@ def cmd_sweep(args) -> int:
     """
     from swingdrive.config import load_config
     from swingdrive.explore.objectives import parse_objectives
-    from swingdrive.explore.requirement import (
-        PAPER_FACE_WIDTH_MM,
-        load_requirement,
-        requirement_from_dict,
-    )
+    from swingdrive.explore.requirement import PAPER_FACE_WIDTH_MM, load_requirement, requirement_of_config
     from swingdrive.explore.sweep import parse_param, sweep
 
     plot = plot_path(args.plot)
     cfg = load_config(args.config)
     params = [parse_param(p) for p in args.param]
     metrics = parse_objectives(args.metric, "--metric", minimum=1, maximum=4)
-    raw_load = _raw_load_table(cfg)
-    if args.requirement:
-        req = load_requirement(args.requirement)
-    else:  # the config's own [tolerances] and [load] (rated torque, allowable pressure, material)
-        table = {"requirement": {k: raw_load[k] for k in ("rated_torque", "allowable_pressure") if k in raw_load},
-                 "load": {k: v for k, v in raw_load.items() if k not in ("face_width", "rated_torque", "allowable_pressure")}}
-        if cfg.tolerances:
-            table["tolerances"] = dict(cfg.tolerances)
-        if "face_width" in raw_load:
-            table["requirement"]["max_face_width"] = max(float(raw_load["face_width"]), 20.0)
-        req = requirement_from_dict(table)
+    raw_load = cfg.load_table
+    # a requirement file, else the config's own [tolerances] and [load] (rated torque, allowable pressure, material)
+    req = load_requirement(args.requirement) if args.requirement else requirement_of_config(cfg.tolerances, raw_load)
     base = cfg.design.to_dict()
     base["face_width"] = float(raw_load.get("face_width", PAPER_FACE_WIDTH_MM))
     res = sweep(base, params, metrics, req, progress=_progress(args))
@@ -137,16 +125,6 @@ def cmd_sweep(args) -> int:
     print_table(rows, headers=[f"{n} [{res.units[n]}]" for n in names] + [f"{m} [{OBJECTIVES[m].unit}]" for m in metrics]
                 + ["valid"])
     return 0
-
-
-def _raw_load_table(cfg) -> dict:
-    """The config file's ``[load]`` table as written (``{}`` without a file or a table)."""
-    if cfg.path is None:
-        return {}
-    from swingdrive.config.core import tomllib
-
-    table = tomllib.loads(Path(cfg.path).read_text(encoding="utf-8")).get("load", {})
-    return dict(table) if isinstance(table, dict) else {}
 
 
 def register(subparsers) -> None:

@@ -55,6 +55,7 @@ class Config:
     path: Path | None = None
     load: Any = None  # the parsed [load] table, a swingdrive.load.LoadSpec (defaults when absent)
     report: dict = field(default_factory=dict)  # title block and requirements of a report (swingdrive.report.meta)
+    load_table: dict = field(default_factory=dict)  # the [load] table as written (``load`` is it parsed)
 
     @property
     def base_dir(self) -> Path | None:
@@ -88,6 +89,7 @@ def parse_config(data: dict, path: Path | None = None) -> Config:
         path=path,
         load=load_spec_from_table(data.get("load")),
         report=dict(data.get("report", {})),
+        load_table=dict(data.get("load", {})),
     )
 
 

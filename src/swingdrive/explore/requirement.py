@@ -270,6 +270,20 @@ def requirement_from_dict(data: dict, path: Path | None = None) -> Requirement:
     )
 
 
+def requirement_of_config(tolerances: dict, load_table: dict) -> Requirement:
+    """The requirement of a drive's own config (``swingdrive sweep CONFIG`` without ``--requirement``, the
+    web app's sweep): its ``[tolerances]`` and its ``[load]`` table, whose rated torque [N·m] and allowable
+    pressure [MPa] become the requirement's, whose face width [mm] bounds the face width (at least 20 mm),
+    and whose other keys (material, torque, contact law) are the load figures."""
+    table = {"requirement": {k: load_table[k] for k in ("rated_torque", "allowable_pressure") if k in load_table},
+             "load": {k: v for k, v in load_table.items() if k not in ("face_width", "rated_torque", "allowable_pressure")}}
+    if tolerances:
+        table["tolerances"] = dict(tolerances)
+    if "face_width" in load_table:
+        table["requirement"]["max_face_width"] = max(float(load_table["face_width"]), 20.0)
+    return requirement_from_dict(table)
+
+
 def paper_requirement() -> Requirement:
     """The default requirement: every default (the paper's requirement; the paper's drive is feasible)."""
     return requirement_from_dict({})

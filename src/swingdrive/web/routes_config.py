@@ -15,7 +15,6 @@ from fastapi import APIRouter, Body, File, UploadFile
 from fastapi.responses import Response
 
 from swingdrive.config import loads_config, validate_config
-from swingdrive.config.core import tomllib
 from swingdrive.exceptions import ConfigError
 from swingdrive.io.jsonable import to_jsonable
 from swingdrive.web.common import config_of, load_spec_of, ok
@@ -68,6 +67,5 @@ async def config_load(file: UploadFile = File(...)):
     except ConfigError as exc:
         raise ConfigError(f"config file {name!r}: {exc}") from None
     validate_config(cfg)
-    raw = tomllib.loads(text)  # parsed above already: the [load] table as written, for the form
     return ok({"name": name, "design": cfg.design.to_dict(), "errors": cfg.errors, "tolerances": cfg.tolerances, "rig": cfg.rig,
-               "load": raw.get("load", {})})
+               "load": cfg.load_table})  # the [load] table as written, for the form

@@ -70,19 +70,6 @@ class _Bad(Exception):
         self.field = field
 
 
-def _requirement_of_form(cfg, load_t: dict):
-    """The requirement a sweep of the form's drive uses: as ``swingdrive sweep CONFIG`` without ``--requirement``."""
-    from swingdrive.explore.requirement import requirement_from_dict
-
-    table = {"requirement": {k: load_t[k] for k in ("rated_torque", "allowable_pressure") if k in load_t},
-             "load": {k: v for k, v in load_t.items() if k not in ("face_width", "rated_torque", "allowable_pressure")}}
-    if cfg.tolerances:
-        table["tolerances"] = dict(cfg.tolerances)
-    if "face_width" in load_t:
-        table["requirement"]["max_face_width"] = max(float(load_t["face_width"]), 20.0)
-    return requirement_from_dict(table)
-
-
 def _load_table(body) -> dict:
     t = body.get("load") if isinstance(body, dict) else None
     if not isinstance(t, dict):
@@ -139,7 +126,7 @@ def sweep_cost_s(n_points: int, metrics) -> float:
 def explore_sweep(request: Request, body: Any = Body(None)):
     """A one- or two-parameter sweep of the form's design (``swingdrive sweep``), bounded to a few seconds."""
     from swingdrive.explore.objectives import OBJECTIVES
-    from swingdrive.explore.requirement import PAPER_FACE_WIDTH_MM
+    from swingdrive.explore.requirement import PAPER_FACE_WIDTH_MM, requirement_of_config
     from swingdrive.explore.sweep import sweep
 
     cfg = request.app.state.ctx.config_of(body, extra=EXTRA_KEYS)  # with this app's uploaded tables
@@ -160,7 +147,7 @@ def explore_sweep(request: Request, body: Any = Body(None)):
     except _Bad as bad:
         return _err(bad.field, str(bad))
     load_t = _load_table(body)
-    req = _requirement_of_form(cfg, load_t)
+    req = requirement_of_config(cfg.tolerances, load_t)  # as `swingdrive sweep CONFIG` without --requirement
     base = cfg.design.to_dict()
     base["face_width"] = float(load_t.get("face_width", PAPER_FACE_WIDTH_MM))
     t0 = time.perf_counter()
