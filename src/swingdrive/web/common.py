@@ -126,14 +126,20 @@ def config_of(body, tables: dict | None = None, folder: Path | None = None, extr
         raise type(exc)(scrub(str(exc), names)) from None
 
 
+def body_object(body, key: str, rule: str) -> dict:
+    """The request's ``key`` object, form text coerced (``{}`` when absent); anything but an object is a
+    :class:`ConfigError` ``"{rule}, got {type}"``."""
+    value = body.get(key) if isinstance(body, dict) else None
+    if value is None:
+        return {}
+    if not isinstance(value, dict):
+        raise ConfigError(f"{rule}, got {type(value).__name__}")
+    return coerce(value)
+
+
 def options_of(body) -> dict:
     """The request's ``options`` object, form text coerced (``{}`` when absent)."""
-    opts = body.get("options") if isinstance(body, dict) else None
-    if opts is None:
-        return {}
-    if not isinstance(opts, dict):
-        raise ConfigError(f"[options]: must be a table (a JSON object), got {type(opts).__name__}")
-    return coerce(opts)
+    return body_object(body, "options", "[options]: must be a table (a JSON object)")
 
 
 def int_option(opts, name, default, lo, hi):

@@ -26,7 +26,7 @@ from fastapi import APIRouter, Body, Request
 
 from swingdrive.exceptions import ConfigError, shown
 from swingdrive.validation import is_finite_real
-from swingdrive.web.common import coerce, ok, user_error
+from swingdrive.web.common import body_object, coerce, ok, user_error
 from swingdrive.web.validate import REQUEST_KEYS
 
 router = APIRouter()
@@ -43,12 +43,7 @@ MAX_OPT_GENERATIONS = 30
 
 
 def _explore_of(body) -> dict:
-    e = body.get("explore") if isinstance(body, dict) else None
-    if e is None:
-        return {}
-    if not isinstance(e, dict):
-        raise ConfigError(f"explore: must be an object of the exploration tab's controls, got {type(e).__name__}")
-    return coerce(e)
+    return body_object(body, "explore", "explore: must be an object of the exploration tab's controls")
 
 
 def _err(field: str, message: str):
