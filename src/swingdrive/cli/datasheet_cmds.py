@@ -15,7 +15,6 @@ from swingdrive.exceptions import DataError
 def cmd_datasheet(args) -> int:
     """``datasheet``: the datasheet table (predicted, measured, against a spec) as HTML (and PDF), printed or JSON."""
     from swingdrive.cli.common import load_config_warned
-    from swingdrive.config import errors_from_table
     from swingdrive.rig.datasheet import (
         HEADERS,
         datasheet_table,
@@ -34,7 +33,7 @@ def cmd_datasheet(args) -> int:
     spec = read_spec(args.spec) if args.spec else None
     th = parse_thresholds(args.thresholds)
     cfg = load_config_warned(args.config)
-    errors = errors_from_table(cfg.errors, cfg.design, cfg.path.parent if cfg.path else None)
+    errors = cfg.error_set()
     opts = read_options(args)
     hyst = bidi = None
     try:

@@ -26,10 +26,7 @@ DEFAULT_LOAD_STEP_DEG = 2.0  # WG step of `load` over one ring revolution: 1080 
 
 
 def _errors_of(cfg):
-    from swingdrive.config import errors_from_table
-
-    base = cfg.path.parent if cfg.path else None
-    return errors_from_table(cfg.errors, cfg.design, base_dir=base) if cfg.errors else None
+    return cfg.error_set() if cfg.errors else None
 
 
 def _report(messages, strict: bool) -> None:

@@ -100,14 +100,13 @@ def cmd_bidirectional(args) -> int:
 def cmd_simulate_test(args) -> int:
     """``rig simulate-test``: write a virtual hysteresis or bidirectional test of the loaded-drive model."""
     from swingdrive.cli.common import load_config_warned, out_path
-    from swingdrive.config import errors_from_table
     from swingdrive.rig.loops import BidirectionalTest, LoopTest
     from swingdrive.rig.synth import write_recording
 
     path = out_path(args.out, "--out", (".csv", ".csv.gz", ".parquet", ".pq"))
     refuse_overwrite([("--out", path)], [("CONFIG", args.config)])
     cfg = load_config_warned(args.config)
-    errors = errors_from_table(cfg.errors, cfg.design, cfg.path.parent if cfg.path else None)
+    errors = cfg.error_set()
     if args.test == "hysteresis":
         from swingdrive.rig.loops import write_loop
         from swingdrive.rig.virtual_tests import simulate_hysteresis_model

@@ -23,13 +23,6 @@ from swingdrive.exceptions import ConfigError
 from swingdrive.resolution import te_arcsec, te_note
 
 
-def _errors_of(cfg):
-    from swingdrive.config import errors_from_table
-
-    base = cfg.path.parent if cfg.path else None
-    return errors_from_table(cfg.errors, cfg.design, base_dir=base)
-
-
 def cmd_te(args) -> int:
     """``swingdrive te``: TE of a config over WG angles (peak-to-peak, max, RMS [arcsec]; CSV and plot).
 
@@ -38,7 +31,7 @@ def cmd_te(args) -> int:
     from swingdrive.te import transmission_error
 
     cfg = load_config_warned(args.config)
-    errors = _errors_of(cfg)
+    errors = cfg.error_set()
     phi = np.radians(parse_angle_list(args.wg_angle)) if args.wg_angle else None
     csv_path = out_path(args.csv, "--csv") if args.csv else None
     png_path = plot_path(args.plot)
@@ -165,7 +158,7 @@ def cmd_verify(args) -> int:
     from swingdrive.te.study import verify
 
     cfg = load_config_warned(args.config)
-    errors = _errors_of(cfg) if cfg.errors else None
+    errors = cfg.error_set() if cfg.errors else None
     png_path = plot_path(args.plot)
     ring_revolution(cfg.design, args.step_deg)  # a bad --step-deg is an error before any work starts
     print("verifying the models against the exact contact solution ...", file=sys.stderr)

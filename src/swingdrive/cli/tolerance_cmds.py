@@ -59,12 +59,6 @@ def _progress(args):
     return not args.quiet and sys.stderr.isatty()
 
 
-def _tolerance_spec(cfg):
-    from swingdrive.config import tolerances_from_table
-
-    return tolerances_from_table(cfg.tolerances, cfg.design)
-
-
 def _save(fig, path):
     from swingdrive.plot import save_figure
 
@@ -79,7 +73,7 @@ def cmd_tolerance(args) -> int:
     from swingdrive.analysis.tolerance import monte_carlo
 
     cfg = load_config_warned(args.config)
-    spec = _tolerance_spec(cfg)
+    spec = cfg.tolerance_spec()
     spec_rad = _spec_rad(args.spec_arcsec)
     csv_path = out_path(args.csv, "--csv") if args.csv else None
     png_path = plot_path(args.plot)
@@ -178,11 +172,10 @@ def cmd_sensitivity(args) -> int:
     png_path = plot_path(args.plot)
     if args.method == "oat":
         from swingdrive.analysis.sensitivity import one_at_a_time
-        from swingdrive.config import errors_from_table
 
         errors = None
         if cfg.errors:
-            errors = errors_from_table(cfg.errors, cfg.design, base_dir=cfg.path.parent if cfg.path else None)
+            errors = cfg.error_set()
         res = one_at_a_time(cfg.design, errors, model=args.model or "paper", combine=args.combine or "single",
                             step_deg=args.step_deg)
         if png_path:
@@ -206,7 +199,7 @@ def cmd_sensitivity(args) -> int:
         combine = args.combine or "loaded"
         if combine == "single":
             raise ConfigError("--combine single: Sobol indices are over a whole drive; use loaded or rigid")
-        res = sobol_indices(cfg.design, _tolerance_spec(cfg), samples=args.samples, seed=args.seed, model=model,
+        res = sobol_indices(cfg.design, cfg.tolerance_spec(), samples=args.samples, seed=args.seed, model=model,
                             combine=combine, metric=args.metric, step_deg=args.step_deg, load=cfg.load)
         if png_path:
             from swingdrive.plot.tolerance_plots import plot_sobol
@@ -244,13 +237,13 @@ def cmd_allocate(args) -> int:
                           f"({', '.join(FIRST_ORDER_MODELS)})")
     cfg = load_config_warned(args.config)
     if lost:
-        res = allocate(cfg.design, _tolerance_spec(cfg), metric="lost_motion",
+        res = allocate(cfg.design, cfg.tolerance_spec(), metric="lost_motion",
                        spec_lost_motion_arcmin=args.spec_lost_motion_arcmin, yield_target=args.yield_,
                        samples=args.samples, verify_samples=args.verify_samples, seed=args.seed, model=args.model,
                        bounds_factor=args.bounds_factor, load=cfg.load, positions=args.positions)
         what, budget = "lost motion", f"{args.spec_lost_motion_arcmin:g} arcmin"
     else:
-        res = allocate(cfg.design, _tolerance_spec(cfg), spec_rad=_spec_rad(args.spec_arcsec), yield_target=args.yield_,
+        res = allocate(cfg.design, cfg.tolerance_spec(), spec_rad=_spec_rad(args.spec_arcsec), yield_target=args.yield_,
                        samples=args.samples, verify_samples=args.verify_samples, seed=args.seed, model=args.model,
                        combine=args.combine, step_deg=args.step_deg, bounds_factor=args.bounds_factor)
         what, budget = "peak-to-peak", f"{args.spec_arcsec:g}\""

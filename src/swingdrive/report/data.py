@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from swingdrive.config import Config, errors_from_table, load_config
+from swingdrive.config import Config, load_config
 from swingdrive.constants import MODELS
 from swingdrive.te import ERROR_GROUPS, paper_errors, transmission_error
 from swingdrive.te.api import DEFAULT_STEP_DEG  # the library default (ReportOptions reads it from here)
@@ -34,8 +34,7 @@ def config_errors(cfg: Config, fallback: bool = True):
     error type acts on it.
     """
     if cfg.errors or not fallback:
-        base = cfg.path.parent if cfg.path else None
-        return errors_from_table(cfg.errors, cfg.design, base_dir=base), True
+        return cfg.error_set(), True
     return paper_errors(cfg.design), False
 
 

@@ -173,9 +173,7 @@ def te_options(opts) -> dict:
 
 def errors_of(cfg):
     """The web page always sends its [errors] fields: all zero means an ideal drive (no paper fallback)."""
-    from swingdrive.config import errors_from_table
-
-    return errors_from_table(cfg.errors, cfg.design)
+    return cfg.error_set()
 
 
 def load_spec_of(body):

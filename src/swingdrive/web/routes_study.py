@@ -49,9 +49,8 @@ def make_router(ctx: WebContext) -> APIRouter:
         """Start a study with the page's budget and confidence: progress, then yield and intervals."""
         cfg = ctx.config_of(body)
         o = study_options(body)
-        from swingdrive.config import tolerances_from_table
 
-        tolerances_from_table(cfg.tolerances, cfg.design)  # validate now: the error goes next to its field
+        cfg.tolerance_spec()  # validate now: the error goes next to its field
         return ok(ctx.add_job(FullStudyJob(cfg, o).start()).status())
 
     @router.post("/api/sensitivity")
@@ -62,9 +61,8 @@ def make_router(ctx: WebContext) -> APIRouter:
         cfg = ctx.config_of(body)
         o = study_options(body)
         model = "linear" if o["model"] == "exact" else o["model"]
-        from swingdrive.config import tolerances_from_table
 
-        spec = tolerances_from_table(cfg.tolerances, cfg.design)
+        spec = cfg.tolerance_spec()
         if len(spec.groups) < 2:
             raise ConfigError(f"tolerances: Sobol indices need at least two toleranced error groups; the form has "
                               f"{', '.join(spec.groups) or 'none'}")
@@ -91,9 +89,8 @@ def make_router(ctx: WebContext) -> APIRouter:
         target = float_option({"options.yield_target": options_of(body).get("yield_target", 99.0)}, "options.yield_target",
                               99.0, 50.0, 99.99, "%") / 100.0
         model = "linear" if o["model"] == "exact" else o["model"]
-        from swingdrive.config import tolerances_from_table
 
-        spec = tolerances_from_table(cfg.tolerances, cfg.design)
+        spec = cfg.tolerance_spec()
         res = al.allocate(cfg.design, spec, spec_rad=o["spec_arcsec"] / ARCSEC_PER_RAD, yield_target=target, seed=o["seed"],
                           model=model, combine=o["combine"])
         d = res.to_dict()
@@ -112,9 +109,8 @@ def make_router(ctx: WebContext) -> APIRouter:
             "samples": int_option(opts, "samples", 2000, 1, MAX_EXACT_SAMPLES if model == "exact" else MAX_STUDY_SAMPLES),
             "seed": int_option(opts, "seed", 0, 0, 2**63 - 1),
         }
-        from swingdrive.config import tolerances_from_table
 
-        tolerances_from_table(cfg.tolerances, cfg.design)  # validate now: the error goes next to its field
+        cfg.tolerance_spec()  # validate now: the error goes next to its field
         return ok_json(ctx.add_job(StudyJob(cfg, o).start()).status())
 
     @router.get("/api/study/{job_id}")

@@ -121,9 +121,8 @@ class FullStudyJob(StudyJob):
 
     def _compute(self):  # run, states, cancel and errors: StudyJob._run
         from swingdrive.analysis import tolerance as tol
-        from swingdrive.config import tolerances_from_table
 
-        spec = tolerances_from_table(self.cfg.tolerances, self.cfg.design)
+        spec = self.cfg.tolerance_spec()
         o = self.opts
         res = tol.monte_carlo(self.cfg.design, spec, samples=o["samples"], seed=o["seed"], model=o["model"],
                               combine=o["combine"], callback=self._tick,
@@ -139,9 +138,8 @@ def run_study(cfg, opts, tick):
     ``tick`` raise :class:`StudyCancelled`, which stops the run within about one chunk.
     """
     from swingdrive.analysis import tolerance as tol
-    from swingdrive.config import tolerances_from_table
 
-    spec = tolerances_from_table(cfg.tolerances, cfg.design)
+    spec = cfg.tolerance_spec()
     return tol.monte_carlo(cfg.design, spec, samples=opts["samples"], seed=opts["seed"], model=opts["model"],
                            combine=opts["combine"], callback=tick)
 
