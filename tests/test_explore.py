@@ -385,3 +385,22 @@ def test_lost_motion_sample_equals_the_loaded_tolerance_monte_carlo():
     spec = loaded.load_spec(req, 10.0)
     mc = la.load_monte_carlo(d, tolerances_from_table(None, d), samples=16, seed=req.seed, load=spec, positions=36)
     assert np.max(np.abs(loaded.lost_motion_sample(d, req, spec) - mc.lost_motion_arcmin)) < 1e-12
+
+
+@pytest.mark.parametrize("content, message", [
+    (b"# " + b"a" * (11 * 2**20), r"requirement='.*': \d+ bytes, larger than the 10 MiB a requirement may have"),
+    (b"\xff\xfe[requirement]", r"requirement='.*': not a TOML text file \(it is not UTF-8 text"),
+    (b"[requirement\n", r"requirement='.*': not valid TOML"),
+    (b"a = " + b"[" * 40 + b"]" * 40, r"requirement='.*': arrays or tables nested 40 deep"),
+])
+def test_a_requirement_file_goes_through_the_checks_of_a_config_file(tmp_path, content, message):
+    # the same reader as a config (config.core.read_toml_file): a data file given by mistake, binary
+    # data or a hostile nesting is one line naming the file, never a traceback or a 10 MiB parse
+    from swingdrive.explore.requirement import load_requirement
+
+    path = tmp_path / "req.toml"
+    path.write_bytes(content)
+    with pytest.raises(ConfigError, match=message):
+        load_requirement(path)
+    with pytest.raises(ConfigError, match=r"requirement='.*': is a directory, expected a TOML file"):
+        load_requirement(tmp_path)

@@ -104,25 +104,38 @@ def load_config(path: str | Path | None) -> Config:
     if path is None:
         return parse_config({})
     path = Path(path)
+    data = read_toml_file(path, "config")
+    return validate_config(parse_config(data, path))
+
+
+def read_toml_file(path: str | Path, name: str = "config") -> dict:
+    """Read and parse the TOML file ``path`` that a user gave as ``name`` (a config, a requirement).
+
+    Every failure is one :class:`ConfigError` ``name=path: reason``: a folder, a missing or
+    non-regular file (a device, pipe or socket), a file over :data:`MAX_CONFIG_BYTES` (a data file
+    given by mistake), one that cannot be read, is not UTF-8 text, is not valid TOML or nests deeper
+    than :data:`MAX_NESTING`.
+    """
+    path = Path(path)
+    where = f"{name}={shown(str(path))}"
     try:
         if path.is_dir():
-            raise ConfigError(f"config={shown(str(path))}: is a directory, expected a TOML file")
+            raise ConfigError(f"{where}: is a directory, expected a TOML file")
         if not path.exists():
-            raise ConfigError(f"config={shown(str(path))}: no such file")
+            raise ConfigError(f"{where}: no such file")
         if not path.is_file():
-            raise ConfigError(f"config={shown(str(path))}: not a regular file (a device, pipe or socket); give a TOML file")
+            raise ConfigError(f"{where}: not a regular file (a device, pipe or socket); give a TOML file")
         if path.stat().st_size > MAX_CONFIG_BYTES:
-            raise ConfigError(f"config={shown(str(path))}: {path.stat().st_size} bytes, larger than the "
-                              f"{MAX_CONFIG_BYTES // 2**20} MiB a config may have (a data file given as the config?)")
+            raise ConfigError(f"{where}: {path.stat().st_size} bytes, larger than the "
+                              f"{MAX_CONFIG_BYTES // 2**20} MiB a {name} may have (a data file given as the {name}?)")
         raw = path.read_bytes()
     except OSError as exc:
-        raise ConfigError(f"config={shown(str(path))}: cannot be read ({exc.strerror or exc})") from None
+        raise ConfigError(f"{where}: cannot be read ({exc.strerror or exc})") from None
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError:
-        raise ConfigError(f"config={str(path)!r}: not a TOML text file (it is not UTF-8 text; binary data?)") from None
-    data = _toml(text, f"config={shown(str(path))}")
-    return validate_config(parse_config(data, path))
+        raise ConfigError(f"{name}={str(path)!r}: not a TOML text file (it is not UTF-8 text; binary data?)") from None
+    return _toml(text, where)
 
 
 def _toml(text: str, where: str) -> dict:

@@ -37,10 +37,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 if sys.version_info >= (3, 11):
-    import tomllib
+    pass
 else:  # pragma: no cover
-    import tomli as tomllib
+    pass
 
+from swingdrive.config.core import read_toml_file
 from swingdrive.design import RING_ROTATIONS, Design
 from swingdrive.exceptions import ConfigError, DesignError
 from swingdrive.motion import MOTION_LAWS
@@ -294,14 +295,4 @@ def load_requirement(path: str | Path | None) -> Requirement:
     if path is None:
         return paper_requirement()
     path = Path(path)
-    if path.is_dir():
-        raise ConfigError(f"requirement={str(path)!r}: is a directory, expected a TOML file")
-    if not path.is_file():
-        raise ConfigError(f"requirement={str(path)!r}: no such file")
-    try:
-        data = tomllib.loads(path.read_bytes().decode("utf-8"))
-    except UnicodeDecodeError:
-        raise ConfigError(f"requirement={str(path)!r}: not a TOML text file (not UTF-8)") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"requirement={str(path)!r}: not valid TOML ({exc})") from None
-    return requirement_from_dict(data, path)
+    return requirement_from_dict(read_toml_file(path, "requirement"), path)
