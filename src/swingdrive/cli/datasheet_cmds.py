@@ -15,10 +15,11 @@ from swingdrive.exceptions import DataError
 def cmd_datasheet(args) -> int:
     """``datasheet``: the datasheet table (predicted, measured, against a spec) as HTML (and PDF), printed or JSON."""
     from swingdrive.cli.common import load_config_warned
+    from swingdrive.config.core import read_toml_file
     from swingdrive.rig.datasheet import (
         HEADERS,
         datasheet_table,
-        read_spec,
+        spec_from_document,
         table_rows,
         write_datasheet_html,
         write_datasheet_pdf,
@@ -30,7 +31,7 @@ def cmd_datasheet(args) -> int:
     pdf_path = out_path(str(html_path.with_suffix(".pdf")), "--pdf") if args.pdf else None
     refuse_overwrite([("--out", html_path), ("--pdf", pdf_path)],
                      [("CONFIG", args.config), ("--hysteresis", args.hysteresis), ("--recording", args.recording), ("--spec", args.spec)])
-    spec = read_spec(args.spec) if args.spec else None
+    spec = spec_from_document(read_toml_file(args.spec, "spec"), str(args.spec)) if args.spec else None
     th = parse_thresholds(args.thresholds)
     cfg = load_config_warned(args.config)
     errors = cfg.error_set()

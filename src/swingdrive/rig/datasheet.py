@@ -38,9 +38,9 @@ from swingdrive import __version__
 from swingdrive.exceptions import ConfigError
 
 if sys.version_info >= (3, 11):
-    import tomllib
+    pass
 else:  # pragma: no cover
-    import tomli as tomllib
+    pass
 
 RATIO_SPEC_TOLERANCE = 1e-3  # a ratio matches its spec within 0.1 % (a measured ratio carries the TE's drift)
 TE_STEP_DEG = 0.5  # WG step of the predicted loaded deviation over a ring revolution (~70 points per WG lobe pass)
@@ -150,16 +150,10 @@ class DatasheetTable:
                 "notes": list(self.notes)}
 
 
-def read_spec(path) -> dict:
-    """A spec file (TOML; keys at the top or in a ``[spec]`` table) -> ``{key: (min, max)}``."""
-    p = Path(path)
-    if not p.is_file():
-        raise ConfigError(f"spec={str(path)!r}: no such file")
-    try:
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
-    except (UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
-        raise ConfigError(f"spec={str(path)!r}: not a readable TOML file ({exc})") from None
-    return parse_spec(data.get("spec", data) if isinstance(data.get("spec"), dict) else data, str(path))
+def spec_from_document(data: dict, where: str = "spec") -> dict:
+    """A spec document (TOML, read by :func:`swingdrive.config.core.read_toml_file`; keys at the top or in a
+    ``[spec]`` table) -> ``{key: (min, max)}`` (:func:`parse_spec`); ``where`` names it in messages."""
+    return parse_spec(data.get("spec", data) if isinstance(data.get("spec"), dict) else data, where)
 
 
 def parse_spec(table: dict, where: str = "spec") -> dict:
@@ -249,7 +243,7 @@ def datasheet_table(design=None, load=None, errors=None, *, model: str = "exact"
         A measured TE test (a one-way :class:`~swingdrive.rig.analysis.RigAnalysis` gives the
         transmission accuracy only).
     spec : dict, optional
-        ``{key: (min, max)}`` (:func:`parse_spec`, :func:`read_spec`).
+        ``{key: (min, max)}`` (:func:`parse_spec`, :func:`spec_from_document`).
     thresholds_Nm : (T1, T2), optional
         For K1–K3 (default: those of the hysteresis test, if any).
     rated_torque_Nm : float, optional
